@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(omnimerge VERSION 0.1.0 DESCRIPTION "Simulation-first map merging for mobile robots"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(OMNIMERGE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(OMNIMERGE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+enable_testing()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+include(cmake/omnimerge.cmake)
+
+# Layers, in dependency order (see docs/architecture.md).
+add_subdirectory(robot)    # value types + the robot interface; depends on nothing
+add_subdirectory(config)   # the one YAML loader (edge of the program)
+add_subdirectory(worlds)   # world files, built-in worlds, generator
+add_subdirectory(render)   # EGL, catadioptric mirror, panoramas
+add_subdirectory(sim)      # physics and simulated devices
+add_subdirectory(hw)       # real drivers
+add_subdirectory(nav)      # SLAM, place recognition, merging: links robot only
+add_subdirectory(app)      # the omnimerge command line
+add_subdirectory(bench)    # Google Benchmark programs
+add_subdirectory(tests)    # cross-layer tests

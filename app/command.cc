@@ -1,0 +1,28 @@
+#include "app/command.h"
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+namespace omnimerge::app {
+namespace {
+
+std::vector<std::pair<std::string, CommandAdder>>& Registry() {
+  static std::vector<std::pair<std::string, CommandAdder>> registry;
+  return registry;
+}
+
+}  // namespace
+
+bool RegisterCommand(const char* name, CommandAdder adder) {
+  Registry().emplace_back(name, adder);
+  return true;
+}
+
+void AddRegisteredCommands(CommandContext& ctx) {
+  auto entries = Registry();
+  std::sort(entries.begin(), entries.end());
+  for (const auto& [name, adder] : entries) adder(ctx);
+}
+
+}  // namespace omnimerge::app

@@ -1,0 +1,68 @@
+#include "app/log_tools.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "app/progress.h"
+#include "robot/carmen_log.h"
+#include "robot/log_replay.h"
+
+namespace omnimerge::app {
+namespace {
+
+bool HasLogMagic(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[sizeof(kLogMagic)] = {};
+  in.read(magic, sizeof(magic));
+  return in && std::memcmp(magic, kLogMagic, sizeof(magic)) == 0;
+}
+
+}  // namespace
+
+Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& log_path) {
+  OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(carmen_path));
+  for (const std::string& p : carmen.problems) spdlog::warn("skipped {}", p);
+  if (carmen.records.empty()) {
+    return InvalidArgument(carmen_path + ": no FLASER, RAWLASER1, ROBOTLASER1 or ODOM lines");
+  }
+  OM_ASSIGN_OR_RETURN(LogWriter writer, LogWriter::Create(log_path));
+  for (const LogRecord& r : carmen.records) OM_RETURN_IF_ERROR(writer.Write(r));
+  OM_RETURN_IF_ERROR(writer.Close());
+  spdlog::info("{}: {} lines, {} scans, {} odometry, {} skipped", carmen_path, carmen.lines,
+               carmen.scans, carmen.odometry, carmen.problems.size());
+  return writer.records_written();
+}
+
+Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return NotFound("no such file '" + path + "'");
+  if (HasLogMagic(path)) {
+    OM_ASSIGN_OR_RETURN(std::unique_ptr<ReplaySource> src, ReplaySource::Open(path));
+    return std::unique_ptr<Robot>(std::move(src));
+  }
+  // CARMEN: convert to a temporary omnimerge log next to the system temp dir.
+  const std::string tmp =
+      (std::filesystem::temp_directory_path() /
+       ("omnimerge-" + std::filesystem::path(path).filename().string() + ".omlog"))
+          .string();
+  OM_RETURN_IF_ERROR(ImportCarmen(path, tmp).status());
+  OM_ASSIGN_OR_RETURN(std::unique_ptr<ReplaySource> src, ReplaySource::Open(tmp));
+  return std::unique_ptr<Robot>(std::move(src));
+}
+
+Status ReplayAll(Robot& robot, SensorSink& sink) {
+  auto* replay = dynamic_cast<ReplaySource*>(&robot);
+  const Time start = robot.Now();
+  const Time end = replay ? replay->end_time() : start;
+  const int64_t total_s = std::max<int64_t>(1, static_cast<int64_t>((end - start).seconds()));
+  Progress progress("replay", total_s);
+  for (Time t = start; !robot.Finished(); t += Duration::FromSeconds(1.0)) {
+    OM_RETURN_IF_ERROR(robot.SpinUntil(t, sink));
+    progress.Update(static_cast<int64_t>((t - start).seconds()));
+  }
+  return Status::Ok();
+}
+
+}  // namespace omnimerge::app

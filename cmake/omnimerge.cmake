@@ -1,0 +1,64 @@
+# Build helpers shared by every layer.
+#
+# omnimerge_layer(NAME <layer> [LIBS <targets>...])
+#   One static library per top-level folder, named omnimerge_<layer> with alias
+#   omnimerge::<layer>. Sources are every *.cc below the folder except *_test.cc
+#   and *_main.cc. Every folder holding *_test.cc files gets one GoogleTest
+#   executable (<layer>_<subdir>_test) linked to the layer, registered with CTest.
+#   Headers are included as "<layer>/<path>.h" from the project root.
+
+set(OMNIMERGE_ROOT "${CMAKE_SOURCE_DIR}")
+get_filename_component(OMNIMERGE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
+
+function(omnimerge_path_definitions target)
+  target_compile_definitions(${target} PRIVATE
+    OMNIMERGE_SOURCE_DIR="${OMNIMERGE_ROOT}"
+    OMNIMERGE_SHARED_DIR="${OMNIMERGE_SHARED_DIR}"
+    OMNIMERGE_BINARY_DIR="${CMAKE_BINARY_DIR}")
+endfunction()
+
+# omnimerge_tests(NAME <exe> SOURCES <files> LIBS <targets>)
+function(omnimerge_tests)
+  cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS" ${ARGN})
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+  omnimerge_path_definitions(${T_NAME})
+  gtest_discover_tests(${T_NAME}
+    WORKING_DIRECTORY "${CMAKE_BINARY_DIR}"
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS "unit" TIMEOUT 600)
+endfunction()
+
+function(omnimerge_layer)
+  cmake_parse_arguments(L "" "NAME" "LIBS" ${ARGN})
+  set(dir "${CMAKE_CURRENT_SOURCE_DIR}")
+  file(GLOB_RECURSE all_cc CONFIGURE_DEPENDS "${dir}/*.cc")
+  set(lib_sources "")
+  set(test_dirs "")
+  foreach(f IN LISTS all_cc)
+    if(f MATCHES "_test\\.cc$")
+      get_filename_component(d "${f}" DIRECTORY)
+      list(APPEND test_dirs "${d}")
+    elseif(NOT f MATCHES "_main\\.cc$" AND NOT f MATCHES "/fuzz/")
+      list(APPEND lib_sources "${f}")
+    endif()
+  endforeach()
+  set(target omnimerge_${L_NAME})
+  if(lib_sources)
+    add_library(${target} STATIC ${lib_sources})
+    target_include_directories(${target} PUBLIC "${OMNIMERGE_ROOT}")
+    target_link_libraries(${target} PUBLIC ${L_LIBS})
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE "${OMNIMERGE_ROOT}")
+    target_link_libraries(${target} INTERFACE ${L_LIBS})
+  endif()
+  add_library(omnimerge::${L_NAME} ALIAS ${target})
+  list(REMOVE_DUPLICATES test_dirs)
+  foreach(d IN LISTS test_dirs)
+    file(GLOB tests CONFIGURE_DEPENDS "${d}/*_test.cc")
+    file(RELATIVE_PATH rel "${OMNIMERGE_ROOT}" "${d}")
+    string(REPLACE "/" "_" exe "${rel}_test")
+    omnimerge_tests(NAME ${exe} SOURCES ${tests} LIBS ${target})
+  endforeach()
+endfunction()

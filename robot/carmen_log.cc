@@ -1,0 +1,219 @@
+#include "robot/carmen_log.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <optional>
+#include <sstream>
+
+namespace omnimerge {
+namespace {
+
+// Tokens of one line with checked numeric access.
+class Tokens {
+ public:
+  explicit Tokens(const std::string& line) {
+    std::istringstream ss(line);
+    std::string t;
+    while (ss >> t) tokens_.push_back(t);
+  }
+  size_t size() const { return tokens_.size(); }
+  const std::string& operator[](size_t i) const { return tokens_[i]; }
+  // Parses token i as a finite double; records the first failure.
+  double Num(size_t i) {
+    if (i >= tokens_.size()) {
+      Fail("line ends after " + std::to_string(tokens_.size()) + " fields");
+      return 0;
+    }
+    const std::string& s = tokens_[i];
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
+      Fail("field " + std::to_string(i + 1) + " '" + s + "' is not a finite number");
+    }
+    return v;
+  }
+  int Count(size_t i, int max) {
+    const double v = Num(i);
+    if (ok() && (v < 0 || v > max || v != std::floor(v))) {
+      Fail("field " + std::to_string(i + 1) + " is not a count in 0.." + std::to_string(max));
+      return 0;
+    }
+    return static_cast<int>(v);
+  }
+  void Fail(std::string why) {
+    if (!error_) error_ = std::move(why);
+  }
+  bool ok() const { return !error_; }
+  const std::string& error() const { return *error_; }
+
+ private:
+  std::vector<std::string> tokens_;
+  std::optional<std::string> error_;
+};
+
+struct Parsed {
+  std::optional<LaserScan> scan;
+  std::optional<std::pair<Time, Pose2>> odom;  // stamp, X_OB
+};
+
+float ToRange(double r, double range_min, double range_max) {
+  return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
+}
+
+void ParseFlaser(Tokens& t, const CarmenReadOptions& o, Parsed* out) {
+  const int n = t.Count(1, 100000);
+  if (!t.ok()) return;
+  if (t.size() != static_cast<size_t>(n) + 11) {
+    t.Fail("FLASER with " + std::to_string(n) + " ranges needs " + std::to_string(n + 11) +
+           " fields, found " + std::to_string(t.size()));
+    return;
+  }
+  LaserScan s;
+  s.angle_min = static_cast<float>(-std::numbers::pi / 2);
+  s.angle_increment = n > 1 ? static_cast<float>(std::numbers::pi / (n - 1)) : 0.f;
+  s.range_min = static_cast<float>(o.range_min_m);
+  s.range_max = static_cast<float>(o.flaser_range_max_m);
+  for (int i = 0; i < n; ++i) {
+    s.ranges.push_back(ToRange(t.Num(2 + i), o.range_min_m, o.flaser_range_max_m));
+  }
+  const size_t k = 2 + n;
+  const Pose2 odom{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
+  s.stamp = Time::FromSeconds(t.Num(k + 6));
+  out->odom = {s.stamp, odom};
+  out->scan = std::move(s);
+}
+
+// RAWLASER1 and ROBOTLASER1 share their first part.
+void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* out) {
+  LaserScan s;
+  s.angle_min = static_cast<float>(t.Num(2));
+  const double res = t.Num(4);
+  const double max_range = t.Num(5);
+  const int n = t.Count(8, 100000);
+  if (!t.ok()) return;
+  const size_t rem_at = 9 + static_cast<size_t>(n);
+  const int m = t.Count(rem_at, 100000);
+  if (!t.ok()) return;
+  const size_t tail = rem_at + 1 + static_cast<size_t>(m);
+  const size_t expected = tail + (robot ? 11 : 0) + 3;
+  if (t.size() != expected) {
+    t.Fail(std::string(robot ? "ROBOTLASER1" : "RAWLASER1") + " needs " +
+           std::to_string(expected) + " fields, found " + std::to_string(t.size()));
+    return;
+  }
+  if (!(res > 0) || !(max_range > 0)) {
+    t.Fail("angular resolution and maximum range must be positive");
+    return;
+  }
+  s.angle_increment = static_cast<float>(res);
+  s.range_min = static_cast<float>(o.range_min_m);
+  s.range_max = static_cast<float>(max_range);
+  for (int i = 0; i < n; ++i) s.ranges.push_back(ToRange(t.Num(9 + i), o.range_min_m, max_range));
+  size_t k = tail;
+  if (robot) {
+    const Pose2 X_OL{t.Num(k), t.Num(k + 1), t.Num(k + 2)};
+    const Pose2 X_OB{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
+    s.X_BL = X_OB.Between(X_OL);
+    k += 11;
+    s.stamp = Time::FromSeconds(t.Num(k));
+    out->odom = {s.stamp, X_OB};
+  } else {
+    s.stamp = Time::FromSeconds(t.Num(k));
+  }
+  out->scan = std::move(s);
+}
+
+void ParseOdom(Tokens& t, Parsed* out) {
+  if (t.size() != 10) {
+    t.Fail("ODOM needs 10 fields, found " + std::to_string(t.size()));
+    return;
+  }
+  const Pose2 pose{t.Num(1), t.Num(2), NormalizeAngle(t.Num(3))};
+  out->odom = {Time::FromSeconds(t.Num(7)), pose};
+}
+
+struct Stamped {
+  LogRecord record;
+  int kind_order;  // odometry before a scan with the same stamp
+};
+
+}  // namespace
+
+Status CarmenReadOptions::Validate() const {
+  if (laser_id.empty()) return InvalidArgument("carmen laser_id is empty");
+  if (!(wheel_base_m > 0)) return InvalidArgument("carmen wheel_base_m must be positive");
+  if (!(flaser_range_max_m > range_min_m) || !(range_min_m >= 0)) {
+    return InvalidArgument("carmen range limits must satisfy 0 <= range_min < flaser_range_max");
+  }
+  return Status::Ok();
+}
+
+Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options) {
+  OM_RETURN_IF_ERROR(options.Validate());
+  std::ifstream in(path);
+  if (!in) return NotFound("cannot open CARMEN log '" + path + "'");
+  CarmenLog log;
+  std::vector<Stamped> items;
+  std::string line;
+  while (std::getline(in, line)) {
+    ++log.lines;
+    if (line.empty() || line[0] == '#') continue;
+    Tokens t(line);
+    if (t.size() == 0) continue;
+    Parsed p;
+    const std::string& type = t[0];
+    if (type == "FLASER") {
+      ParseFlaser(t, options, &p);
+    } else if (type == "RAWLASER1") {
+      ParseRawLaser(t, options, false, &p);
+    } else if (type == "ROBOTLASER1") {
+      ParseRawLaser(t, options, true, &p);
+    } else if (type == "ODOM") {
+      ParseOdom(t, &p);
+    } else {
+      continue;  // PARAM, SYNC, TRUEPOS, ...: not measurements
+    }
+    if (!t.ok()) {
+      log.problems.push_back(path + ":" + std::to_string(log.lines) + ": " + type + ": " +
+                             t.error());
+      continue;
+    }
+    if (p.odom) {
+      Odometry o;
+      o.stamp = p.odom->first;
+      o.X_OB = p.odom->second;
+      items.push_back({{"", o}, 0});
+    }
+    if (p.scan) items.push_back({{options.laser_id, std::move(*p.scan)}, 1});
+  }
+  if (in.bad()) return IoError("read error in CARMEN log '" + path + "'");
+  std::stable_sort(items.begin(), items.end(), [](const Stamped& a, const Stamped& b) {
+    const Time ta = a.record.stamp(), tb = b.record.stamp();
+    return ta != tb ? ta < tb : a.kind_order < b.kind_order;
+  });
+  // Wheel distances from consecutive odometry poses.
+  std::optional<Pose2> previous;
+  for (Stamped& s : items) {
+    if (auto* o = std::get_if<Odometry>(&s.record.data)) {
+      if (previous) {
+        const Pose2 d = previous->Between(o->X_OB);
+        const double arc = std::abs(d.theta) < 1e-9
+                               ? d.x
+                               : std::hypot(d.x, d.y) * (d.theta / 2) / std::sin(d.theta / 2) *
+                                     (d.x >= 0 ? 1 : -1);
+        o->left_m = arc - options.wheel_base_m / 2 * d.theta;
+        o->right_m = arc + options.wheel_base_m / 2 * d.theta;
+      }
+      previous = o->X_OB;
+      ++log.odometry;
+    } else {
+      ++log.scans;
+    }
+    log.records.push_back(std::move(s.record));
+  }
+  return log;
+}
+
+}  // namespace omnimerge

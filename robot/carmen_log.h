@@ -1,0 +1,46 @@
+// Reader for CARMEN text logs (Radish data sets, Kümmerle et al. 2009
+// benchmarks): FLASER, RAWLASER1, ROBOTLASER1 and ODOM lines become LaserScan
+// and Odometry records, time-ordered, so a CARMEN log replays through the same
+// SensorSink as a simulator or a robot.
+//
+// Line formats (ipc_timestamp is used as the stamp):
+//   FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_ts host logger_ts
+//   ODOM x y theta tv rv accel ipc_ts host logger_ts
+//   RAWLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm ipc_ts host logger_ts
+//   ROBOTLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm
+//               lx ly ltheta x y theta tv rv fwd_safety side_safety turn_axis ipc_ts host logger_ts
+// FLASER scans cover 180 degrees from -90 degrees. The odometry pose in FLASER
+// and ROBOTLASER1 lines is emitted as an Odometry record just before the scan.
+// CARMEN logs hold integrated poses, not wheel distances: left/right wheel
+// distances are reconstructed from consecutive poses with `wheel_base_m`
+// (exact for a differential drive moving on an arc between the two poses).
+// A line that cannot be parsed is skipped and reported with its number.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "robot/log_format.h"
+#include "robot/status.h"
+
+namespace omnimerge {
+
+struct CarmenReadOptions {
+  std::string laser_id = "laser_front";  // sensor id given to the scans
+  double wheel_base_m = 0.33;            // m, for left/right reconstruction
+  double flaser_range_max_m = 80.0;      // m; FLASER readings at or above are no-return
+  double range_min_m = 0.02;             // m; readings below are no-return (error codes)
+  Status Validate() const;
+};
+
+struct CarmenLog {
+  std::vector<LogRecord> records;     // scans and odometry, stable-sorted by stamp
+  std::vector<std::string> problems;  // "path:line: why" for every skipped line
+  int64_t lines = 0;                  // lines read
+  int64_t scans = 0;
+  int64_t odometry = 0;
+};
+
+Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});
+
+}  // namespace omnimerge

@@ -1,0 +1,87 @@
+#include "robot/carmen_log.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+namespace omnimerge {
+namespace {
+
+std::string Write(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
+  const std::string path = Write("omnimerge_carmen_test.clf",
+      "# comment\n"
+      "PARAM robot_use_laser on nohost 0\n"
+      "ODOM 0 0 0 0 0 0 10.0 host 10.0\n"
+      "FLASER 3 1.0 81.91 2.5 0.1 0 0 0.1 0 0 10.5 host 10.5\n"
+      "FLASER 3 1.0 2.0\n"
+      "ODOM 0.2 0 0.1 0 0 0 11.0 host 11.0\n"
+      "ODOM 0.3 0 nan 0 0 0 12.0 host 12.0\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->scans, 1);
+  EXPECT_EQ(log->odometry, 3);  // two ODOM + the FLASER's odometry pose
+  ASSERT_EQ(log->problems.size(), 2u);
+  EXPECT_NE(log->problems[0].find(":5: FLASER"), std::string::npos) << log->problems[0];
+  EXPECT_NE(log->problems[1].find(":7: ODOM"), std::string::npos) << log->problems[1];
+  // Time order: ODOM 10.0, odometry 10.5, scan 10.5, ODOM 11.0.
+  ASSERT_EQ(log->records.size(), 4u);
+  const auto& scan = std::get<LaserScan>(log->records[2].data);
+  EXPECT_NEAR(scan.angle_min, -std::numbers::pi / 2, 1e-6);
+  EXPECT_NEAR(scan.angle_increment, std::numbers::pi / 2, 1e-6);
+  EXPECT_FLOAT_EQ(scan.ranges[0], 1.0f);
+  EXPECT_TRUE(std::isinf(scan.ranges[1]));  // 81.91 = no return
+  // Wheel distances rebuilt from poses: a straight 0.1 m move, then an arc.
+  const auto& o1 = std::get<Odometry>(log->records[1].data);
+  EXPECT_NEAR(o1.left_m, 0.1, 1e-12);
+  EXPECT_NEAR(o1.right_m, 0.1, 1e-12);
+  const auto& o2 = std::get<Odometry>(log->records[3].data);
+  EXPECT_NEAR((o2.right_m - o2.left_m) / 0.33, 0.1, 1e-9);
+}
+
+TEST(CarmenLog, ReadsRealUrgScans) {
+  const std::string path = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_TRUE(log->problems.empty()) << log->problems.front();
+  EXPECT_EQ(log->scans, 278);
+  const auto& s = std::get<LaserScan>(log->records.front().data);
+  EXPECT_EQ(s.ranges.size(), 681u);
+  EXPECT_NEAR(s.angle_increment, 0.0061359, 1e-6);
+  EXPECT_FLOAT_EQ(s.range_max, 5.6f);
+  int finite = 0;
+  for (float r : s.ranges) {
+    if (std::isfinite(r)) {
+      ++finite;
+      EXPECT_GE(r, 0.02f);
+      EXPECT_LT(r, 5.6f);
+    }
+  }
+  EXPECT_GT(finite, 400);
+}
+
+TEST(CarmenLog, ReadsMitCsailLog) {
+  auto log = ReadCarmenLog(std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/mit-csail.clf");
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_TRUE(log->problems.empty());
+  EXPECT_GT(log->scans, 900);
+  for (size_t i = 1; i < log->records.size(); ++i) {
+    ASSERT_LE(log->records[i - 1].stamp(), log->records[i].stamp());
+  }
+}
+
+TEST(CarmenLog, MissingFileIsAClearError) {
+  auto log = ReadCarmenLog("/nonexistent/run.clf");
+  ASSERT_FALSE(log.ok());
+  EXPECT_NE(log.status().message().find("/nonexistent/run.clf"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace omnimerge
