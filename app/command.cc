@@ -14,6 +14,15 @@ std::vector<std::pair<std::string, CommandAdder>>& Registry() {
 
 }  // namespace
 
+CLI::App* CommandContext::Group(const std::string& name, const std::string& description) {
+  for (CLI::App* sub : root.get_subcommands([](CLI::App*) { return true; })) {
+    if (sub->get_name() == name) return sub;
+  }
+  CLI::App* group = root.add_subcommand(name, description);
+  group->require_subcommand(1);
+  return group;
+}
+
 bool RegisterCommand(const char* name, CommandAdder adder) {
   Registry().emplace_back(name, adder);
   return true;

@@ -13,6 +13,9 @@
 //   }
 //   OMNIMERGE_COMMAND(scan, AddScan);
 //   }  // namespace
+//
+// Benchmarks share one group: `ctx.Group("bench", kBenchDescription)` and add
+// their own subcommand to it (see kBenchDescription below).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -29,9 +32,16 @@ struct CommandContext {
   // Runs `fn` when `cmd` was chosen on the command line; its Status becomes
   // the program's exit status.
   std::function<void(CLI::App* cmd, std::function<Status()> fn)> OnRun;
+  // A top-level command that only groups subcommands registered from several
+  // files (e.g. "bench": `omnimerge bench psm`, `omnimerge bench render`).
+  // The first call creates it; later calls return the same one.
+  CLI::App* Group(const std::string& name, const std::string& description);
 };
 
 using CommandAdder = void (*)(CommandContext&);
+
+inline constexpr const char* kBenchDescription =
+    "Speed and accuracy benchmarks; each prints JSON (see docs/BENCHMARKS.md)";
 
 // Returns true so it can initialise a static.
 bool RegisterCommand(const char* name, CommandAdder adder);
