@@ -4,3 +4,5 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 omnimerge_layer(NAME worlds LIBS omnimerge::robot omnimerge::config assimp::assimp Eigen3::Eigen
                 ${OpenCV_LIBS})
+# LoadWorld() finds the built-in worlds in the source tree's worlds/data.
+omnimerge_path_definitions(omnimerge_worlds)
