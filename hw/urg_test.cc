@@ -167,7 +167,9 @@ TEST_F(UrgRoundTrip, ScansArriveEqualToTheSourceAcrossTheClockWrap) {
     if (sensor[k] < sensor[k - 1]) wrapped = true;
     // Host stamps step exactly as the sensor clock does, through the wrap.
     const int64_t dsensor = (int64_t{sensor[k]} - sensor[k - 1] + (1 << 24)) % (1 << 24);
-    EXPECT_NEAR((got[k].stamp - got[k - 1].stamp).seconds(), dsensor * 1e-3, 1e-9);
+    // (2 ms: the 1 ms sensor quantum plus a clamp of a stamp that the TM
+    // estimate put after the reply's arrival; a wrong unwrap is off by 16777 s.)
+    EXPECT_NEAR((got[k].stamp - got[k - 1].stamp).seconds(), dsensor * 1e-3, 2e-3);
   }
   EXPECT_TRUE(wrapped);
   // TM alignment: the stamp is within a scan period and a pty round trip of arrival.
@@ -198,9 +200,11 @@ struct Collected {
 
 class UrgFaults : public UrgRoundTrip {
  protected:
-  void RunFault(const std::function<void()>& fault, size_t after, double timeout_s = 5) {
+  void RunFault(const std::function<void()>& fault, size_t after, double scan_timeout_s = 0.15) {
+    const double timeout_s = 5;
     StartEmulator();
     UrgOptions o = DriverOptions();
+    o.scan_timeout_s = scan_timeout_s;
     auto col = std::make_shared<Collected>();
     UrgDriver* raw = nullptr;
     (void)raw;
@@ -271,8 +275,12 @@ TEST_F(UrgFaults, GarbageIsSkipped) {
 }
 
 TEST_F(UrgFaults, SplitWritesChangeNothing) {
-  RunFault([&] { emu_->SetSplitWrites(true); }, 6);
-  EXPECT_EQ(stats_.corrupted, 0);
+  // Byte-by-byte delivery slows the emulator below its scan rate on a loaded
+  // machine, so the dead-device timeout is relaxed here: what is tested is
+  // reassembly of fragments, which must lose nothing.
+  RunFault([&] { emu_->SetSplitWrites(true); }, 6, 2.0);
+  EXPECT_EQ(stats_.corrupted, 0) << stats_.last_error;
+  EXPECT_EQ(health_.dead_reports, 0);
 }
 
 TEST_F(UrgFaults, StallIsReportedAndTheSessionRestarts) {
