@@ -1,0 +1,175 @@
+// URG-04LX model against an analytic box room, and the 2D path against Bullet.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sim/simple_geometry.h"
+#include "sim/sim_robot.h"
+
+namespace omnimerge::sim {
+namespace {
+
+constexpr Box2 kRoom{-1.0, -1.5, 6.0, 1.5};  // 7 x 3 m: far walls beyond the 4 m range
+
+// Distance from p along (dx, dy) to the inside of the box room.
+double AnalyticDistance(double px, double py, double dx, double dy, double* cos_inc) {
+  double best = std::numeric_limits<double>::infinity();
+  auto wall = [&](double t, double c) {
+    if (t > 0 && t < best) best = t, *cos_inc = c;
+  };
+  if (dx > 0) wall((kRoom.x1 - px) / dx, std::abs(dx));
+  if (dx < 0) wall((kRoom.x0 - px) / dx, std::abs(dx));
+  if (dy > 0) wall((kRoom.y1 - py) / dy, std::abs(dy));
+  if (dy < 0) wall((kRoom.y0 - py) / dy, std::abs(dy));
+  return best;
+}
+
+std::shared_ptr<const SimModel> Model(const SimOptions& options) {
+  auto m = SimModel::Create(BoxRoomGeometry(kRoom), RobotDescription{}, options);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  return *m;
+}
+
+TEST(Urg04lx, GeometryIsTheDatasheets) {
+  const UrgOptions o;
+  EXPECT_EQ(o.beams(), 682);
+  EXPECT_DOUBLE_EQ(o.angle_increment() * 180 / std::numbers::pi, 0.3515625);
+  // Beam of step 384 (index 340) looks along the laser's x axis.
+  EXPECT_NEAR(o.angle_min() + (384 - 44) * o.angle_increment(), 0.0, 1e-15);
+  EXPECT_NEAR(o.angle_min() * 180 / std::numbers::pi, -119.53125, 1e-12);
+}
+
+TEST(Urg04lx, BoxRoomEveryBeamWithin3SigmaAndNoReturnExactlyOutOfRange) {
+  SimOptions options{.seed = 11};
+  auto model = Model(options);
+  const UrgOptions& u = options.laser;
+  const double min_strength = std::cos(u.max_incidence_deg * std::numbers::pi / 180);
+  int out_of_range = 0, grazing = 0, checked = 0;
+  for (const Pose2& pose : {Pose2{0.5, 0.2, 0.3}, Pose2{2.0, -0.4, -2.5}, Pose2{1.0, 0.0, 0.0},
+                            Pose2{2.5, -1.25, 0.05}}) {
+    SimulatedRobot robot(model, pose);
+    for (int i = 0; i < 2; ++i) {
+      const LaserScan scan = robot.SimulateScan(i);
+      ASSERT_EQ(scan.ranges.size(), 682u);
+      const Pose2 X_WL = pose * robot.model().lasers()[i].X_BL;
+      for (size_t k = 0; k < scan.ranges.size(); ++k) {
+        const double a = X_WL.theta + scan.BeamAngle(k);
+        double cos_inc = 0;
+        const double r = AnalyticDistance(X_WL.x, X_WL.y, std::cos(a), std::sin(a), &cos_inc);
+        const bool expect_none = r > u.range_max_m || cos_inc < min_strength;
+        out_of_range += r > u.range_max_m;
+        grazing += r <= u.range_max_m && cos_inc < min_strength;
+        if (expect_none) {
+          EXPECT_EQ(scan.ranges[k], LaserScan::kNoReturn) << "beam " << k << " r=" << r;
+          continue;
+        }
+        ASSERT_TRUE(std::isfinite(scan.ranges[k])) << "beam " << k << " r=" << r;
+        // 3 sigma of the configured noise, plus mm rounding and float storage.
+        EXPECT_NEAR(scan.ranges[k], r, 3 * u.Sigma(r) + 0.0005 + 1e-6) << "beam " << k;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(out_of_range, 100);  // the test exercises both cases
+  EXPECT_GT(grazing, 0);
+  EXPECT_GT(checked, 2000);
+}
+
+TEST(Urg04lx, NoiseStatisticsMatchTheConfiguredSigma) {
+  // Sample standard deviation of (reading - truth) over many beams, against
+  // the truncated-normal std sigma * sqrt(1 - 2 c phi(c) / (2 Phi(c) - 1)).
+  SimOptions options{.seed = 5};
+  options.laser.quantize_mm = false;
+  auto model = Model(options);
+  SimulatedRobot robot(model, {1.0, 0.0, 0.0});
+  const Pose2 X_WL = robot.ground_truth() * robot.model().lasers()[0].X_BL;
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (int s = 0; s < 40; ++s) {
+    const LaserScan scan = robot.SimulateScan(0);
+    for (size_t k = 0; k < scan.ranges.size(); ++k) {
+      if (!std::isfinite(scan.ranges[k])) continue;
+      const double a = X_WL.theta + scan.BeamAngle(k);
+      double c;
+      const double r = AnalyticDistance(X_WL.x, X_WL.y, std::cos(a), std::sin(a), &c);
+      if (r + 0.1 > options.laser.range_max_m) continue;  // clamping zone
+      const double z = (scan.ranges[k] - r) / options.laser.Sigma(r);
+      sum += z, sum2 += z * z, ++n;
+    }
+  }
+  const double c = 3.0;
+  const double phi = std::exp(-0.5 * c * c) / std::sqrt(2 * std::numbers::pi);
+  const double Phi2 = std::erf(c / std::sqrt(2.0));  // 2 Phi(c) - 1
+  const double var = 1 - 2 * c * phi / Phi2;
+  const double mean = sum / n, s2 = (sum2 - n * mean * mean) / (n - 1);
+  ASSERT_GT(n, 10000);
+  EXPECT_NEAR(mean, 0.0, 4 * std::sqrt(var / n));
+  EXPECT_NEAR(s2 / var, 1.0, 5 * std::sqrt(2.0 / (n - 1)) * 1.2);  // kurtosis of the truncated normal < normal
+}
+
+TEST(Urg04lx, BlackSurfacesAndTooCloseGiveNoReturn) {
+  UrgOptions o;
+  LaserScan scan;
+  Rng rng(1);
+  FillUrgScan(o, {{1.0, 1.0}, {1.0, 0.0}, {0.01, 1.0}, {4.0001, 1.0}, {3.9, 1.0}}, &rng, &scan);
+  EXPECT_TRUE(std::isfinite(scan.ranges[0]));
+  EXPECT_EQ(scan.ranges[1], LaserScan::kNoReturn);  // absorbing
+  EXPECT_EQ(scan.ranges[2], LaserScan::kNoReturn);  // below 20 mm
+  EXPECT_EQ(scan.ranges[3], LaserScan::kNoReturn);  // beyond the usable maximum
+  EXPECT_LE(scan.ranges[4], 4.0f);                  // noise never reads beyond range_max
+}
+
+TEST(RayWorlds, TwoDimensionalAndBulletPathsAgreeWhenLevel) {
+  auto model = Model({.seed = 3});
+  for (const Pose2& pose : {Pose2{0.5, 0.2, 0.3}, Pose2{3.0, -0.7, 1.9}}) {
+    SimulatedRobot robot(model, pose);
+    for (int i = 0; i < 2; ++i) {
+      std::vector<BeamTruth> a, b;
+      robot.CastLaser(i, false, &a);
+      robot.CastLaser(i, true, &b);
+      ASSERT_EQ(a.size(), b.size());
+      for (size_t k = 0; k < a.size(); ++k) {
+        if (std::isfinite(a[k].distance) != std::isfinite(b[k].distance)) {
+          // Only allowed right at the range limit (float rounding in Bullet).
+          EXPECT_NEAR(std::min(a[k].distance, b[k].distance), 4.0, 1e-4) << k;
+          continue;
+        }
+        if (!std::isfinite(a[k].distance)) continue;
+        EXPECT_NEAR(a[k].distance, b[k].distance, 1e-4) << "laser " << i << " beam " << k;
+        EXPECT_NEAR(a[k].strength, b[k].strength, 1e-4) << "laser " << i << " beam " << k;
+      }
+    }
+  }
+}
+
+TEST(RayWorlds, TiltedBaseCastsIntoTheFloorAndWallsIn3D) {
+  // Pitched 5 deg nose down: the front laser (0.30 m high) meets the floor at
+  // about 0.30 / tan(5 deg) = 3.4 m ahead, before the wall 5.3 m away.
+  auto model = Model({.seed = 3});
+  SimulatedRobot robot(model, {0.5, 0.0, 0.0});
+  const double pitch = 5 * std::numbers::pi / 180;
+  robot.SetTilt(0, pitch);
+  std::vector<BeamTruth> t;
+  robot.CastLaser(0, true, &t);
+  // Laser origin: base (0.5, 0, 0) + Ry(pitch) * (0.17, 0, 0.30).
+  const double ox = 0.5 + 0.17 * std::cos(pitch) + 0.30 * std::sin(pitch);
+  const double oz = -0.17 * std::sin(pitch) + 0.30 * std::cos(pitch);
+  const int front = 340;
+  EXPECT_NEAR(t[front].distance, oz / std::sin(pitch), 1e-3);
+  // Pointing left (beam of +90 deg) stays level in the pitch plane: hits y = 1.5.
+  const int left = front + 256;
+  EXPECT_NEAR(t[left].distance, 1.5, 1e-3);
+  (void)ox;
+  // At 5 deg the floor is met at 85 deg incidence: too weak, no return.
+  EXPECT_EQ(robot.SimulateScan(0).ranges[front], LaserScan::kNoReturn);
+  // At 15 deg it returns, and SimulateScan takes the 3D path by itself.
+  const double p15 = 15 * std::numbers::pi / 180;
+  robot.SetTilt(0, p15);
+  const double oz15 = -0.17 * std::sin(p15) + 0.30 * std::cos(p15);
+  const double r15 = oz15 / std::sin(p15);
+  EXPECT_NEAR(robot.SimulateScan(0).ranges[front], r15, 3 * 0.01 + 1e-3);
+}
+
+}  // namespace
+}  // namespace omnimerge::sim

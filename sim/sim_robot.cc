@@ -1,0 +1,244 @@
+#include "sim/sim_robot.h"
+
+#include <cmath>
+
+namespace omnimerge::sim {
+namespace {
+
+// k when a / b is (within 1e-9) the whole number k >= 1, else an error.
+Result<int64_t> WholeRatio(double a, double b, const std::string& what) {
+  const double r = a / b;
+  const double k = std::round(r);
+  if (!(k >= 1 && std::abs(r - k) < 1e-9 * std::max(1.0, k))) {
+    return InvalidArgument(what + ": physics rate / sensor rate = " + std::to_string(r) +
+                           " must be a whole number of physics steps");
+  }
+  return static_cast<int64_t>(k);
+}
+
+}  // namespace
+
+Status SimOptions::Validate() const {
+  if (!(physics_rate_hz >= 50 && physics_rate_hz <= 100000)) {
+    return InvalidArgument("physics_rate must be in [50, 100000] Hz, got " +
+                           std::to_string(physics_rate_hz));
+  }
+  OM_RETURN_IF_ERROR(laser.Validate());
+  OM_RETURN_IF_ERROR(odometry.Validate());
+  OM_RETURN_IF_ERROR(dynamics.Validate());
+  for (double h : collision_heights_m) {
+    if (!(h > 0 && std::isfinite(h))) return InvalidArgument("collision_heights must be > 0 m");
+  }
+  for (double p : laser_phase_s) {
+    if (!(p >= 0 && std::isfinite(p))) return InvalidArgument("laser_phase must be >= 0 s");
+  }
+  if (!(grid_cell_m > 0.01 && grid_cell_m < 100)) return InvalidArgument("grid_cell must be in (0.01, 100) m");
+  return Status::Ok();
+}
+
+Result<std::shared_ptr<const SimModel>> SimModel::Create(const SimGeometry& geometry,
+                                                         const RobotDescription& description,
+                                                         const SimOptions& options) {
+  OM_RETURN_IF_ERROR(description.Validate());
+  OM_RETURN_IF_ERROR(options.Validate());
+  if (!geometry.slice) return InvalidArgument("SimGeometry has no slice function");
+  std::shared_ptr<SimModel> m(new SimModel());
+  m->description_ = description;
+  m->options_ = options;
+  m->step_ = Duration::FromNanoseconds(std::llround(1e9 / options.physics_rate_hz));
+  OM_ASSIGN_OR_RETURN(m->odometry_period_steps_,
+                      WholeRatio(options.physics_rate_hz, options.odometry.rate_hz, "odometry"));
+  int64_t laser_period = 0;
+  OM_ASSIGN_OR_RETURN(laser_period, WholeRatio(options.physics_rate_hz, options.laser.rate_hz, "laser"));
+  std::map<double, int> grid_of_height;
+  for (size_t i = 0; i < description.sensors.size(); ++i) {
+    const SensorSpec& s = description.sensors[i];
+    if (s.kind != "laser") continue;
+    LaserModel l;
+    l.sensor = static_cast<int>(i);
+    l.id = s.id;
+    l.X_BL = s.X_BS;
+    l.height_m = s.height_m;
+    l.period_steps = laser_period;
+    const size_t k = m->lasers_.size();
+    const double phase = k < options.laser_phase_s.size() ? options.laser_phase_s[k] : 0.0;
+    const double phase_steps = phase * options.physics_rate_hz;
+    if (std::abs(phase_steps - std::round(phase_steps)) > 1e-6) {
+      return InvalidArgument("laser_phase[" + std::to_string(k) +
+                             "] must be a whole number of physics steps");
+    }
+    l.phase_steps = std::llround(phase_steps);
+    auto [it, inserted] = grid_of_height.emplace(s.height_m, static_cast<int>(m->grids_.size()));
+    if (inserted) {
+      m->grids_.emplace_back(geometry.slice(s.height_m), GridOptions{.cell_size_m = options.grid_cell_m});
+    }
+    l.grid = it->second;
+    m->lasers_.push_back(l);
+  }
+  for (double h : options.collision_heights_m) {
+    std::vector<worlds::Segment2> s = geometry.slice(h);
+    m->collision_.insert(m->collision_.end(), s.begin(), s.end());
+  }
+  m->ray_world_ = RayWorld3d(geometry.mesh);
+  m->triangle_material_ = geometry.mesh.triangle_material;
+  m->reflectivity_ = geometry.reflectivity;
+  m->fan_ = FanTable(options.laser.angle_min(), options.laser.angle_increment(), options.laser.beams());
+  return std::shared_ptr<const SimModel>(std::move(m));
+}
+
+uint64_t SimState::Hash() const {
+  StateHasher h;
+  h.Add(step);
+  h.Add(static_cast<uint64_t>(delivered));
+  for (double v : {base.X_WB.x, base.X_WB.y, base.X_WB.theta, base.vx, base.vy, base.omega,
+                   base.v_ref, base.w_ref, base.cmd_v, base.cmd_w, roll_rad, pitch_rad,
+                   odometry.X_OB.x, odometry.X_OB.y, odometry.X_OB.theta, odometry.left_m,
+                   odometry.right_m}) {
+    h.Add(v);
+  }
+  h.Add(static_cast<uint64_t>(base.slip_left | base.slip_right << 1 | base.stall_left << 2 |
+                              base.stall_right << 3 | base.in_contact << 4));
+  odometry_rng.HashInto(h);
+  for (const Rng& r : laser_rng) r.HashInto(h);
+  h.Add(scans);
+  h.Add(odometry_messages);
+  return h.value();
+}
+
+SimulatedRobot::SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose2& X_WB)
+    : model_(std::move(model)) {
+  OM_CHECK(model_ != nullptr && X_WB.IsFinite());
+  const uint64_t seed = model_->options().seed;
+  state_.base.X_WB = X_WB;
+  state_.odometry_rng = Rng(StreamSeed(seed, kOdometryStream));
+  for (size_t i = 0; i < model_->lasers().size(); ++i) {
+    state_.laser_rng.emplace_back(StreamSeed(seed, kLaserStreamBase + i));
+  }
+  dynamics_ = std::make_unique<BaseDynamics>(model_->description().base, model_->options().dynamics,
+                                             model_->collision());
+  dynamics_->Reset(state_.base);
+}
+
+SimulatedRobot::~SimulatedRobot() = default;
+
+Time SimulatedRobot::Now() const {
+  return Time::FromNanoseconds(state_.step * model_->step().nanoseconds());
+}
+
+void SimulatedRobot::SetState(const SimState& state) {
+  OM_CHECK(state.laser_rng.size() == model_->lasers().size());
+  state_ = state;
+  dynamics_->Reset(state_.base);
+}
+
+void SimulatedRobot::SetTilt(double roll, double pitch) {
+  state_.roll_rad = std::isfinite(roll) ? roll : 0;
+  state_.pitch_rad = std::isfinite(pitch) ? pitch : 0;
+}
+
+void SimulatedRobot::Step() {
+  const SimModel& m = *model_;
+  const WheelTravel w = dynamics_->Step(m.dt(), &state_.base);
+  AddWheelTravel(m.options().odometry, m.description().base.wheel_base_m, w.left_m, w.right_m,
+                 &state_.odometry_rng, &state_.odometry);
+  ++state_.step;
+  state_.delivered = false;
+}
+
+Status SimulatedRobot::SpinUntil(Time until, SensorSink& sink) {
+  const int64_t step_ns = model_->step().nanoseconds();
+  while (true) {
+    if (!state_.delivered) {
+      Deliver(sink);
+      state_.delivered = true;
+    }
+    if ((state_.step + 1) * step_ns > until.nanoseconds()) break;
+    Step();
+  }
+  return Status::Ok();
+}
+
+void SimulatedRobot::Deliver(SensorSink& sink) {
+  const int64_t n = state_.step;
+  if (n % model_->odometry_period_steps() == 0) {
+    sink.AddOdometry(TakeOdometry(Now(), &state_.odometry));
+    ++state_.odometry_messages;
+  }
+  if (!model_->options().lasers) return;
+  for (size_t i = 0; i < model_->lasers().size(); ++i) {
+    const LaserModel& l = model_->lasers()[i];
+    if (n < l.phase_steps || (n - l.phase_steps) % l.period_steps != 0) continue;
+    const LaserScan scan = SimulateScan(static_cast<int>(i));
+    sink.AddScan(l.id, scan);
+    ++state_.scans;
+  }
+}
+
+LaserScan SimulatedRobot::SimulateScan(int index) {
+  const bool tilted = state_.roll_rad != 0 || state_.pitch_rad != 0;
+  CastLaser(index, tilted, &truth_);
+  LaserScan scan;
+  scan.stamp = Now();
+  scan.X_BL = model_->lasers()[index].X_BL;
+  FillUrgScan(model_->options().laser, truth_, &state_.laser_rng[index], &scan);
+  return scan;
+}
+
+void SimulatedRobot::CastLaser(int index, bool use_3d, std::vector<BeamTruth>* out) {
+  const SimModel& m = *model_;
+  const LaserModel& l = m.lasers()[index];
+  const FanTable& fan = m.fan();
+  const double max_range = m.options().laser.range_max_m;
+  const Pose2 X_WL = state_.base.X_WB * l.X_BL;
+  out->assign(fan.size(), BeamTruth{LaserScan::kNoReturn, 0});
+  if (!use_3d) {
+    const SegmentGrid& grid = m.grid(l.grid);
+    grid.CastFan(X_WL, fan, max_range, &scratch_, &hits_);
+    const double c = std::cos(X_WL.theta), s = std::sin(X_WL.theta);
+    for (int k = 0; k < fan.size(); ++k) {
+      if (!hits_[k].hit()) continue;
+      const worlds::Segment2& g = grid.segments()[hits_[k].segment];
+      const double dx = c * fan.cos_k[k] - s * fan.sin_k[k], dy = s * fan.cos_k[k] + c * fan.sin_k[k];
+      const double ex = g.b.x - g.a.x, ey = g.b.y - g.a.y;
+      const double len = std::hypot(ex, ey);
+      const double cos_inc = len > 0 ? std::abs(dx * ey - dy * ex) / len : 0;
+      (*out)[k] = {hits_[k].distance, m.Reflectivity(g.material) * cos_inc};
+    }
+    return;
+  }
+  // 3D: R_WB = Rz(theta) Ry(pitch) Rx(roll); base origin on the floor.
+  const double cr = std::cos(state_.roll_rad), sr = std::sin(state_.roll_rad);
+  const double cp = std::cos(state_.pitch_rad), sp = std::sin(state_.pitch_rad);
+  const double cy = std::cos(state_.base.X_WB.theta), sy = std::sin(state_.base.X_WB.theta);
+  const double R[3][3] = {{cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr},
+                          {sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr},
+                          {-sp, cp * sr, cp * cr}};
+  auto rot = [&](double x, double y, double z) {
+    return Vec3{R[0][0] * x + R[0][1] * y + R[0][2] * z, R[1][0] * x + R[1][1] * y + R[1][2] * z,
+                R[2][0] * x + R[2][1] * y + R[2][2] * z};
+  };
+  const Vec3 o = rot(l.X_BL.x, l.X_BL.y, l.height_m);
+  const Vec3 from{state_.base.X_WB.x + o.x, state_.base.X_WB.y + o.y, o.z};
+  const double cl = std::cos(l.X_BL.theta), sl = std::sin(l.X_BL.theta);
+  for (int k = 0; k < fan.size(); ++k) {
+    const double bx = cl * fan.cos_k[k] - sl * fan.sin_k[k], by = sl * fan.cos_k[k] + cl * fan.sin_k[k];
+    const Vec3 d = rot(bx, by, 0);
+    const RayHit3 h = m.ray_world().CastRay(from, d, max_range);
+    if (!h.hit()) continue;
+    const double cos_inc = std::abs(d.x * h.normal.x + d.y * h.normal.y + d.z * h.normal.z);
+    (*out)[k] = {h.distance, m.Reflectivity(m.TriangleMaterial(h.triangle)) * cos_inc};
+  }
+}
+
+Status SimulatedRobot::SimBase::Send(const VelocityCommand& c) {
+  BaseDynamics::Command(robot_->model_->description().base, c.linear_mps, c.angular_radps, false,
+                        &robot_->state_.base);
+  return Status::Ok();
+}
+
+Status SimulatedRobot::SimBase::Stop() {
+  BaseDynamics::Command(robot_->model_->description().base, 0, 0, true, &robot_->state_.base);
+  return Status::Ok();
+}
+
+}  // namespace omnimerge::sim
