@@ -1,0 +1,260 @@
+#include "nav/scan/polar_scan.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace omnimerge::nav {
+namespace {
+
+constexpr int kMaxBeams = 100000;
+
+void FillTrig(PolarScan* s) {
+  const int n = s->size();
+  s->cos_b.resize(n);
+  s->sin_b.resize(n);
+  for (int i = 0; i < n; ++i) {
+    s->cos_b[i] = static_cast<float>(std::cos(s->Bearing(i)));
+    s->sin_b[i] = static_cast<float>(std::sin(s->Bearing(i)));
+  }
+}
+
+// Segments `s` in place: consecutive valid bins join while the range jump is
+// below the threshold; segments shorter than min_segment_points are dropped.
+void Segment(const ScanPrepOptions& o, PolarScan* s) {
+  const int n = s->size();
+  s->segment.assign(n, -1);
+  int id = -1;
+  int start = -1;
+  auto close = [&](int end) {  // [start, end)
+    if (start < 0) return;
+    if (end - start < o.min_segment_points) {
+      for (int k = start; k < end; ++k) {
+        s->segment[k] = -1;
+        s->range[k] = 0;
+      }
+    }
+    start = -1;
+  };
+  for (int i = 0; i < n; ++i) {
+    const float r = s->range[i];
+    if (r <= 0) {
+      close(i);
+      continue;
+    }
+    const bool joins = i > 0 && s->range[i - 1] > 0 &&
+                       std::abs(r - s->range[i - 1]) <=
+                           o.segment_jump_m + o.segment_jump_rel * std::min(r, s->range[i - 1]);
+    if (!joins) {
+      close(i);
+      start = i;
+      ++id;
+    }
+    s->segment[i] = id;
+  }
+  close(n);
+  s->valid = 0;
+  for (int i = 0; i < n; ++i) s->valid += s->segment[i] >= 0 ? 1 : 0;
+}
+
+Result<PolarScan> PrepareRaw(const LaserScan& scan, const ScanPrepOptions& o) {
+  if (scan.ranges.empty()) return InvalidArgument("scan has no beams");
+  if (scan.ranges.size() > kMaxBeams) {
+    return InvalidArgument("scan has " + std::to_string(scan.ranges.size()) + " beams (max " +
+                           std::to_string(kMaxBeams) + ")");
+  }
+  if (!(scan.angle_increment > 0) || !std::isfinite(scan.angle_increment) ||
+      !std::isfinite(scan.angle_min)) {
+    return InvalidArgument("scan angle_min/angle_increment must be finite with increment > 0");
+  }
+  if (!scan.X_BL.IsFinite()) return InvalidArgument("scan mounting pose X_BL is not finite");
+  PolarScan s;
+  s.X_BS = scan.X_BL;
+  s.angle_min = scan.angle_min;
+  s.angle_increment = scan.angle_increment;
+  const int n = static_cast<int>(scan.ranges.size());
+  s.full_circle = n * static_cast<double>(scan.angle_increment) >= 2 * std::numbers::pi - 1e-6;
+  const double hi = scan.range_max > 0 ? std::min<double>(o.max_range_m, scan.range_max)
+                                       : o.max_range_m;
+  std::vector<float> raw(n);
+  for (int i = 0; i < n; ++i) {
+    const float r = scan.ranges[i];
+    raw[i] = (std::isfinite(r) && r >= o.min_range_m && r <= hi) ? r : 0.0f;
+  }
+  s.range = raw;
+  // Median over the window, invalid readings counted as +inf: an isolated
+  // return among no-returns is removed, an isolated dropout among returns is
+  // filled, and a lone outlier takes its neighbours' value.
+  const int half = o.median_window / 2;
+  if (half > 0) {
+    std::array<float, 64> w{};
+    for (int i = 0; i < n; ++i) {
+      int m = 0;
+      for (int k = i - half; k <= i + half; ++k) {
+        if (k < 0 || k >= n) continue;
+        w[m++] = raw[k] > 0 ? raw[k] : std::numeric_limits<float>::infinity();
+      }
+      std::nth_element(w.begin(), w.begin() + m / 2, w.begin() + m);
+      const float med = w[m / 2];
+      s.range[i] = std::isfinite(med) ? med : 0.0f;
+    }
+  }
+  Segment(o, &s);
+  FillTrig(&s);
+  return s;
+}
+
+}  // namespace
+
+Status ScanPrepOptions::Validate() const {
+  if (!(min_range_m >= 0) || !(max_range_m > min_range_m) || !std::isfinite(max_range_m)) {
+    return InvalidArgument("scan prep: need 0 <= min_range < max_range (finite)");
+  }
+  if (median_window < 1 || median_window > 63 || median_window % 2 == 0) {
+    return InvalidArgument("scan prep: median_window must be odd in [1, 63], got " +
+                           std::to_string(median_window));
+  }
+  if (!(segment_jump_m > 0) || !(segment_jump_rel >= 0)) {
+    return InvalidArgument("scan prep: segment_jump must be > 0 and segment_jump_rel >= 0");
+  }
+  if (min_segment_points < 1) return InvalidArgument("scan prep: min_segment_points must be >= 1");
+  return Status::Ok();
+}
+
+std::vector<Point2> PolarScan::Points() const {
+  std::vector<Point2> p;
+  p.reserve(valid);
+  for (int i = 0; i < size(); ++i) {
+    if (Valid(i)) p.push_back({range[i] * cos_b[i], range[i] * sin_b[i]});
+  }
+  return p;
+}
+
+float FastAtan2(float y, float x) {
+  // atan on [0, 1] by a minimax polynomial in z^2 (max error ~1e-5 rad).
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0) return 0;
+  const float z = mn / mx;
+  const float z2 = z * z;
+  float a = ((((-0.0117212f * z2 + 0.05265332f) * z2 - 0.11643287f) * z2 + 0.19354346f) * z2 -
+             0.33262347f) * z2 + 0.99997726f;
+  a *= z;
+  if (ay > ax) a = static_cast<float>(std::numbers::pi / 2) - a;
+  if (x < 0) a = static_cast<float>(std::numbers::pi) - a;
+  return y < 0 ? -a : a;
+}
+
+void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
+                 std::vector<float>* out_range, std::vector<int32_t>* out_segment) {
+  const int n = dst.size();
+  out_range->assign(n, 0.0f);
+  if (out_segment) out_segment->assign(n, -1);
+  const float c = static_cast<float>(std::cos(X_DS.theta));
+  const float s = static_cast<float>(std::sin(X_DS.theta));
+  const float tx = static_cast<float>(X_DS.x), ty = static_cast<float>(X_DS.y);
+  const float inv_inc = static_cast<float>(1.0 / dst.angle_increment);
+  const float a0 = static_cast<float>(dst.angle_min);
+  const float max_span = static_cast<float>(0.35 / dst.angle_increment);  // bins
+  const float fn = static_cast<float>(n);
+  bool have_prev = false;
+  float px = 0, py = 0, pu = 0;
+  int32_t pseg = -1;
+  for (int i = 0; i < src.size(); ++i) {
+    if (!src.Valid(i)) {
+      have_prev = false;
+      continue;
+    }
+    const float lx = src.range[i] * src.cos_b[i], ly = src.range[i] * src.sin_b[i];
+    const float x = c * lx - s * ly + tx, y = s * lx + c * ly + ty;
+    float u = (FastAtan2(y, x) - a0) * inv_inc;
+    if (dst.full_circle) {
+      if (u < 0) u += fn;
+      if (u >= fn) u -= fn;
+    }
+    const int32_t seg = src.segment[i];
+    if (have_prev && seg == pseg) {
+      float du = u - pu;
+      if (dst.full_circle) {
+        if (du < -fn / 2) du += fn;
+        if (du > fn / 2) du -= fn;
+      }
+      if (du > 0 && du < max_span) {
+        const float dx = x - px, dy = y - py;
+        const float num = px * dy - py * dx;
+        int j0 = static_cast<int>(std::ceil(pu));
+        const int j1 = static_cast<int>(std::floor(pu + du));
+        for (int jj = j0; jj <= j1; ++jj) {
+          int j = jj;
+          if (dst.full_circle) {
+            if (j >= n) j -= n;
+            if (j < 0) j += n;
+          } else if (j < 0 || j >= n) {
+            continue;
+          }
+          const float den = dst.cos_b[j] * dy - dst.sin_b[j] * dx;
+          if (den == 0) continue;
+          const float r = num / den;
+          if (!(r > 0)) continue;
+          float& o = (*out_range)[j];
+          if (o == 0 || r < o) {
+            o = r;
+            if (out_segment) (*out_segment)[j] = seg;
+          }
+        }
+      }
+    }
+    have_prev = true;
+    px = x;
+    py = y;
+    pu = u;
+    pseg = seg;
+  }
+}
+
+Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options) {
+  OM_RETURN_IF_ERROR(options.Validate());
+  return PrepareRaw(scan, options);
+}
+
+Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
+                               const ScanPrepOptions& options, int bins) {
+  OM_RETURN_IF_ERROR(options.Validate());
+  if (scans.empty()) return InvalidArgument("CombineScans: no scans");
+  std::vector<PolarScan> parts;
+  int total = 0;
+  for (size_t k = 0; k < scans.size(); ++k) {
+    OM_CHECK(scans[k] != nullptr);
+    auto p = PrepareRaw(*scans[k], options);
+    if (!p.ok()) return p.status().WithContext("CombineScans: scan " + std::to_string(k));
+    total += p->size();
+    parts.push_back(std::move(p).value());
+  }
+  if (bins <= 0) bins = total;
+  if (bins > kMaxBeams) return InvalidArgument("CombineScans: too many bins");
+  PolarScan out;
+  out.X_BS = Pose2::Identity();
+  out.angle_min = -std::numbers::pi;
+  out.angle_increment = 2 * std::numbers::pi / bins;
+  out.full_circle = true;
+  out.range.assign(bins, 0.0f);
+  out.segment.assign(bins, -1);
+  FillTrig(&out);
+  std::vector<float> r;
+  for (const PolarScan& p : parts) {
+    ProjectScan(p, p.X_BS, out, &r, nullptr);
+    for (int j = 0; j < bins; ++j) {
+      if (r[j] > 0 && (out.range[j] == 0 || r[j] < out.range[j])) out.range[j] = r[j];
+    }
+  }
+  // Gate again (a laser mounted off-centre can project past max_range).
+  for (float& v : out.range) {
+    if (v > options.max_range_m || v < options.min_range_m) v = 0;
+  }
+  Segment(options, &out);
+  return out;
+}
+
+}  // namespace omnimerge::nav

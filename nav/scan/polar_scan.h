@@ -1,0 +1,83 @@
+// Scans prepared for Polar Scan Matching (Diosi & Kleeman 2005, 2007).
+//
+// A PolarScan is a range image on a uniform bearing grid about one origin S
+// (a laser, or the base centre for a combined 360-degree scan), after the
+// preprocessing PSM needs: range gating, a median filter against isolated
+// outliers, and segmentation at depth discontinuities (points of short segments
+// are dropped: they are usually mixed pixels or clutter).
+//
+// Front and rear URG-04LX scans become one 360-degree scan about the base
+// origin with CombineScans(): each laser's points are projected into the base
+// polar frame and resampled on the combined bearing grid (interpolated inside
+// segments, nearest surface kept), which is the same projection PSM uses.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "robot/measurements.h"
+#include "robot/options.h"
+#include "robot/status.h"
+
+namespace omnimerge::nav {
+
+struct ScanPrepOptions {
+  double min_range_m = 0.05;        // m; closer readings are dropped
+  double max_range_m = 30.0;        // m; farther readings are dropped (range gating)
+  int median_window = 5;            // beams (odd; 1 = no median filter)
+  double segment_jump_m = 0.15;     // m; range jump that starts a new segment ...
+  double segment_jump_rel = 0.05;   // ... plus this fraction of the range (far points are sparser)
+  int min_segment_points = 3;       // points; shorter segments are dropped
+
+  Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("min_range", min_range_m, "m");
+    v("max_range", max_range_m, "m");
+    v("median_window", median_window, "beams, odd");
+    v("segment_jump", segment_jump_m, "m");
+    v("segment_jump_rel", segment_jump_rel, "fraction of range");
+    v("min_segment_points", min_segment_points, "points");
+  }
+};
+
+struct PolarScan {
+  Pose2 X_BS;                 // polar origin S in base frame B
+  double angle_min = 0;       // rad, bearing of bin 0 in S
+  double angle_increment = 0; // rad per bin (> 0)
+  bool full_circle = false;   // bins cover 2 pi and wrap around
+  std::vector<float> range;   // m per bin; 0 = no valid reading
+  std::vector<int32_t> segment;  // segment id per bin, -1 = no valid reading
+  std::vector<float> cos_b, sin_b;  // cos/sin of each bin's bearing
+  int valid = 0;              // bins with a valid reading
+
+  int size() const { return static_cast<int>(range.size()); }
+  bool Valid(int i) const { return segment[i] >= 0; }
+  double Bearing(int i) const { return angle_min + i * angle_increment; }
+  // Valid points in S as x, y (m).
+  std::vector<Point2> Points() const;
+};
+
+// Preprocesses one laser scan (polar origin = the laser, X_BS = scan.X_BL).
+// Errors: no beams, a non-positive or non-finite increment, more than
+// 100000 beams.
+Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options = {});
+
+// One 360-degree scan about the base origin from two (or more) lasers, each
+// placed by its X_BL. `bins` = 0 gives one bin per input beam in total (682 +
+// 682 = 1364 for two URG-04LX). Errors as PrepareScan.
+Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
+                               const ScanPrepOptions& options = {}, int bins = 0);
+
+// Projection of `src` into the polar grid of `dst` (same bin layout, X_BS
+// ignored): `X_DS` places src's origin in dst's origin frame. Consecutive points
+// of one src segment are joined and the joining line is sampled at every dst
+// bearing it spans (nearest surface kept, surfaces seen from behind skipped).
+// `out_range` gets 0 where nothing projects; `out_segment` the src segment or -1.
+void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
+                 std::vector<float>* out_range, std::vector<int32_t>* out_segment);
+
+// Fast atan2 (max error about 1e-5 rad), used in the projection hot loop.
+float FastAtan2(float y, float x);
+
+}  // namespace omnimerge::nav

@@ -1,0 +1,127 @@
+// Polar Scan Matching (Diosi & Kleeman, IROS 2005 / IJRR 2007), as seed 000
+// (Tungadi et al.) uses it: the pose of a current scan C relative to a
+// reference scan R, both PolarScans (nav/scan/polar_scan.h).
+//
+// Each iteration projects the current scan into the reference's polar frame
+// with the current estimate (ProjectScan), then alternates
+//   - orientation: the bearing shift minimising the mean absolute range
+//     difference (a correlation search over +-orientation_window, refined by a
+//     parabola through the best three shifts), applied as a rotation about the
+//     reference origin;
+//   - translation: weighted least squares on the range residuals
+//     dr_j = r_R(j) - r_C'(j), Jacobian row [cos b_j, sin b_j] (Diosi's
+//     approximation), weight c^2 / (c^2 + dr_j^2), residuals over the current
+//     cut-off ignored. The cut-off and c shrink over the iterations.
+// until both steps are small for two rounds in a row.
+//
+// Covariance. Read as: the least-squares covariance s^2 (J^T W J)^-1 of the
+// final fit, with the exact polar Jacobian of a range at fixed bearing on a
+// surface whose bearing-slope is r' (J_j = [u_j - (r'/r) u_perp_j, -r'],
+// u = bearing unit vector), s^2 the weighted residual variance, inflated by
+// `covariance_scale` (residuals of neighbouring beams are correlated) and
+// floored. Corridor heuristic (seed 000's reference [26], "large along the
+// corridor, small across it"), read as: when the translational information
+// is nearly rank one (smallest/largest eigenvalue < corridor_ratio), the
+// variance along the weak eigenvector is replaced by corridor_sigma_m^2 and the
+// covariance rebuilt, so an EKF fusing the match trusts it only across the
+// corridor.
+//
+// Failure is an answer: PsmMatch::ok is false and `why` says what went wrong
+// (too few points, no convergence, poor residual, too little overlap, a
+// correction larger than allowed).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "nav/scan/polar_scan.h"
+
+namespace omnimerge::nav {
+
+struct PsmOptions {
+  int max_iterations = 40;              // iterations (orientation and translation each count)
+  double orientation_window_rad = 0.35; // rad, first search window (+-); later ones shrink
+  double initial_cutoff_m = 1.0;        // m, residual cut-off at the start
+  double final_cutoff_m = 0.15;         // m, cut-off the annealing ends at
+  double stop_translation_m = 0.001;    // m, step below which translation has converged
+  double stop_rotation_rad = 0.001;     // rad, step below which orientation has converged
+  int joint_from_iteration = 5;         // translation steps from here on also refine rotation
+  int min_points = 30;                  // matched bins needed
+  double min_overlap = 0.25;            // matched fraction of the smaller scan's valid bins
+  double max_mean_residual_m = 0.08;    // m, mean |dr| over inliers above which a match is poor
+  double max_correction_m = 1.5;        // m, largest allowed move from the initial guess
+  double max_correction_rad = 0.8;      // rad
+  // Covariance.
+  double covariance_scale = 4.0;        // inflation of the least-squares covariance
+  double min_sigma_xy_m = 0.005;        // m, floor per axis
+  double min_sigma_theta_rad = 0.002;   // rad, floor
+  double corridor_ratio = 0.02;         // eigenvalue ratio below which the scene is a corridor
+  double corridor_sigma_m = 1.0;        // m, standard deviation along a corridor
+
+  Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("max_iterations", max_iterations, "iterations");
+    v("orientation_window", orientation_window_rad, "rad");
+    v("initial_cutoff", initial_cutoff_m, "m");
+    v("final_cutoff", final_cutoff_m, "m");
+    v("stop_translation", stop_translation_m, "m");
+    v("stop_rotation", stop_rotation_rad, "rad");
+    v("joint_from_iteration", joint_from_iteration, "iteration");
+    v("min_points", min_points, "bins");
+    v("min_overlap", min_overlap, "fraction");
+    v("max_mean_residual", max_mean_residual_m, "m");
+    v("max_correction", max_correction_m, "m");
+    v("max_correction_angle", max_correction_rad, "rad");
+    v("covariance_scale", covariance_scale, "factor");
+    v("min_sigma_xy", min_sigma_xy_m, "m");
+    v("min_sigma_theta", min_sigma_theta_rad, "rad");
+    v("corridor_ratio", corridor_ratio, "eigenvalue ratio");
+    v("corridor_sigma", corridor_sigma_m, "m");
+  }
+};
+
+enum class PsmOutcome {
+  kOk = 0,
+  kBadInput,        // empty or non-finite input
+  kTooFewPoints,    // fewer than min_points matched
+  kNotConverged,    // max_iterations reached with steps still large
+  kPoorResidual,    // converged, but mean residual or overlap out of bounds
+  kTooLargeCorrection,  // converged far from the initial guess
+};
+const char* PsmOutcomeName(PsmOutcome outcome);
+
+struct PsmMatch {
+  PsmOutcome outcome = PsmOutcome::kBadInput;
+  bool ok() const { return outcome == PsmOutcome::kOk; }
+  std::string why;           // empty when ok
+  Pose2 X_RC;                // base of the current scan in the base of the reference scan
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x m, y m, theta rad) of X_RC
+  int iterations = 0;
+  int matched = 0;           // bins used in the final fit
+  double overlap = 0;        // matched / valid bins of the smaller scan
+  double mean_residual_m = 0;  // m, mean |dr| of the final inliers
+  bool corridor = false;     // the corridor heuristic fired
+  Eigen::Vector2d corridor_axis = Eigen::Vector2d::Zero();  // unit, in R, when corridor
+};
+
+class PolarScanMatcher {
+ public:
+  // Invalid options make every Match() fail with kBadInput and the reason;
+  // check options.Validate() first to report them up front.
+  explicit PolarScanMatcher(const PsmOptions& options = {});
+  const PsmOptions& options() const { return options_; }
+
+  // Pose of `cur`'s base in `ref`'s base, starting from `X_RC_guess` (e.g.
+  // odometry, or a place-recognition heading). Both scans must be on grids of
+  // the same kind (a 360-degree scan matches 360-degree scans; single-laser
+  // scans match scans of the same laser layout).
+  PsmMatch Match(const PolarScan& ref, const PolarScan& cur,
+                 const Pose2& X_RC_guess = Pose2::Identity()) const;
+
+ private:
+  PsmOptions options_;
+  Status options_status_;
+};
+
+}  // namespace omnimerge::nav

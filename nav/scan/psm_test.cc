@@ -1,0 +1,237 @@
+#include "nav/scan/psm.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "nav/scan/testing/polygon_room.h"
+
+namespace omnimerge::nav {
+namespace {
+
+using testing::CastScan;
+using testing::LaserModel;
+using testing::PolygonRoom;
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+LaserScan FlatScan(int n, float r) {
+  LaserScan s;
+  s.angle_min = -1.0f;
+  s.angle_increment = 2.0f / n;
+  s.range_max = 10;
+  s.ranges.assign(n, r);
+  return s;
+}
+
+TEST(PrepareScan, MedianRemovesSpikeAndFillsDropout) {
+  LaserScan s = FlatScan(100, 2.0f);
+  s.ranges[40] = 0.5f;                  // spike
+  s.ranges[60] = LaserScan::kNoReturn;  // dropout
+  auto p = PrepareScan(s);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  EXPECT_FLOAT_EQ(p->range[40], 2.0f);
+  EXPECT_FLOAT_EQ(p->range[60], 2.0f);
+  EXPECT_EQ(p->valid, 100);
+}
+
+TEST(PrepareScan, GatesRangesAndSegmentsAtJumps) {
+  LaserScan s = FlatScan(100, 2.0f);
+  for (int i = 50; i < 100; ++i) s.ranges[i] = 3.0f;  // depth jump at 50
+  for (int i = 0; i < 10; ++i) s.ranges[i] = 50.0f;   // beyond max_range 30 m
+  auto p = PrepareScan(s, ScanPrepOptions{.median_window = 1});
+  ASSERT_TRUE(p.ok());
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(p->Valid(i));
+  EXPECT_NE(p->segment[49], p->segment[50]);
+  EXPECT_EQ(p->segment[20], p->segment[49]);
+  EXPECT_EQ(p->valid, 90);
+}
+
+TEST(PrepareScan, DropsShortSegmentsAndRejectsBadInput) {
+  LaserScan s = FlatScan(100, LaserScan::kNoReturn);
+  s.ranges[10] = s.ranges[11] = 1.0f;  // a 2-point segment
+  auto p = PrepareScan(s, ScanPrepOptions{.median_window = 1});
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->valid, 0);
+  LaserScan bad = FlatScan(10, 1.0f);
+  bad.angle_increment = 0;
+  EXPECT_FALSE(PrepareScan(bad).ok());
+  EXPECT_FALSE(PrepareScan(LaserScan{}).ok());
+  bad = FlatScan(10, 1.0f);
+  bad.ranges[3] = std::nanf("");  // never produced by robot/, still no crash
+  EXPECT_TRUE(PrepareScan(bad).ok());
+  EXPECT_FALSE(PrepareScan(FlatScan(10, 1.0f), ScanPrepOptions{.median_window = 4}).ok());
+}
+
+TEST(CombineScans, FrontAndRearGiveOne360ScanAboutTheBase) {
+  std::mt19937 rng(7);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  LaserModel f = testing::UrgFront(), r = testing::UrgRear();
+  f.sigma = r.sigma = 0;
+  const Pose2 X_WB{0.2, -0.1, 0.3};
+  const LaserScan sf = CastScan(room, X_WB, f, rng), sr = CastScan(room, X_WB, r, rng);
+  auto c = CombineScans({&sf, &sr});
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->size(), 1364);
+  EXPECT_TRUE(c->full_circle);
+  EXPECT_GT(c->valid, 1100);
+  // Every combined range is the room's range from the base centre (walls are
+  // straight, so the resampling is exact up to float rounding).
+  int checked = 0, bad = 0;
+  for (int j = 0; j < c->size(); ++j) {
+    if (!c->Valid(j)) continue;
+    const double truth = room.Cast({X_WB.x, X_WB.y}, X_WB.theta + c->Bearing(j));
+    ++checked;
+    if (std::abs(truth - c->range[j]) > 0.005) ++bad;
+  }
+  EXPECT_GT(checked, 1100);
+  // Bins behind an occluding corner may see the far wall from one laser only.
+  EXPECT_LT(bad, checked / 50);
+}
+
+struct PairStats {
+  int n = 0, ok = 0, within = 0, within_3sigma = 0;
+};
+
+// Simulated pairs: true offset up to 0.5 m and 20 degrees, identity guess.
+PairStats RunPairs(bool combined, int pairs, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  PolarScanMatcher psm;
+  PairStats st;
+  for (int k = 0; k < pairs; ++k) {
+    const PolygonRoom room = testing::RandomRoom(rng);
+    const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
+    const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
+    const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * kDeg * U(rng)};
+    const Pose2 X_WC = X_WR * X_RC;
+    auto scan_at = [&](const Pose2& X_WB) {
+      const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
+      if (!combined) return PrepareScan(f).value();
+      const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
+      return CombineScans({&f, &r}).value();
+    };
+    const PolarScan ref = scan_at(X_WR), cur = scan_at(X_WC);
+    const PsmMatch m = psm.Match(ref, cur);
+    ++st.n;
+    if (!m.ok()) continue;
+    ++st.ok;
+    const Eigen::Vector3d e(m.X_RC.x - X_RC.x, m.X_RC.y - X_RC.y,
+                            NormalizeAngle(m.X_RC.theta - X_RC.theta));
+    if (std::hypot(e.x(), e.y()) < 0.02 && std::abs(e.z()) < 0.5 * kDeg) ++st.within;
+    // Chi-square with 3 dof: 99 % quantile 11.34.
+    if (e.dot(m.covariance.inverse() * e) < 11.34) ++st.within_3sigma;
+  }
+  return st;
+}
+
+TEST(Psm, SimulatedUrgPairsMatchWithin2cmAndHalfDegree) {
+  const PairStats st = RunPairs(false, 40, 11);
+  // The bench target is 99 %; 40 pairs leave room for one miss.
+  EXPECT_GE(st.within, st.n - 1) << st.ok << " ok of " << st.n;
+  // A consistent covariance covers the error (chi2 99 % bound) in most matches.
+  EXPECT_GE(st.within_3sigma, st.ok * 9 / 10);
+}
+
+TEST(Psm, SimulatedCombinedPairsMatchWithin2cmAndHalfDegree) {
+  const PairStats st = RunPairs(true, 30, 12);
+  EXPECT_GE(st.within, st.n - 1) << st.ok << " ok of " << st.n;
+  EXPECT_GE(st.within_3sigma, st.ok * 9 / 10);
+}
+
+TEST(Psm, CorridorCovarianceIsLargeAlongAndSmallAcross) {
+  // 40 m featureless corridor 2 m wide (ends beyond the 4 m range).
+  const PolygonRoom room = testing::Corridor(40, 2.0);
+  std::mt19937 rng(3);
+  const double yaw = 0.4;  // corridor axis at 0.4 rad in the reference frame
+  const Pose2 X_WR{0, 0.1, -yaw};
+  const Pose2 X_RC_true = Pose2{0, 0, -yaw}.Inverse() * Pose2{0.3, 0.1, -yaw + 0.05};
+  const Pose2 X_WC = X_WR * X_RC_true;
+  auto scan_at = [&](const Pose2& X_WB) {
+    const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
+    const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
+    return CombineScans({&f, &r}).value();
+  };
+  const PolarScan ref = scan_at(X_WR), cur = scan_at(X_WC);
+  const PsmMatch m = PolarScanMatcher().Match(ref, cur);
+  ASSERT_TRUE(m.ok()) << m.why;
+  EXPECT_TRUE(m.corridor);
+  const Eigen::Vector2d along(std::cos(yaw), std::sin(yaw));  // corridor axis in R
+  const Eigen::Vector2d across(-along.y(), along.x());
+  EXPECT_GT(std::abs(m.corridor_axis.dot(along)), 0.99);
+  const Eigen::Matrix2d c = m.covariance.topLeftCorner<2, 2>();
+  const double sigma_along = std::sqrt(along.dot(c * along));
+  const double sigma_across = std::sqrt(across.dot(c * across));
+  EXPECT_GT(sigma_along, 0.5);
+  EXPECT_LT(sigma_across, 0.03);
+  // Across the corridor and in heading the match is still accurate, to 3 sigma.
+  const Eigen::Vector2d e(m.X_RC.x - X_RC_true.x, m.X_RC.y - X_RC_true.y);
+  EXPECT_LT(std::abs(e.dot(across)), 3 * sigma_across);
+  EXPECT_LT(std::abs(NormalizeAngle(m.X_RC.theta - X_RC_true.theta)),
+            3 * std::sqrt(m.covariance(2, 2)));
+}
+
+TEST(Psm, RoomIsNotACorridor) {
+  std::mt19937 rng(5);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  const LaserScan a = CastScan(room, {0, 0, 0}, testing::UrgFront(), rng);
+  const LaserScan b = CastScan(room, {0.1, 0.05, 0.05}, testing::UrgFront(), rng);
+  const PsmMatch m = PolarScanMatcher().Match(PrepareScan(a).value(), PrepareScan(b).value());
+  ASSERT_TRUE(m.ok()) << m.why;
+  EXPECT_FALSE(m.corridor);
+  EXPECT_LT(std::sqrt(m.covariance(0, 0)), 0.03);
+  EXPECT_LT(std::sqrt(m.covariance(1, 1)), 0.03);
+}
+
+TEST(Psm, FailureIsAnAnswerWithAReason) {
+  std::mt19937 rng(9);
+  const PolygonRoom room_a = testing::RandomRoom(rng);
+  PolygonRoom room_b;  // a different place: a small triangle-ish room
+  room_b.AddPolyline({{-1.2, -0.8}, {2.5, -1.5}, {0.3, 2.0}}, true);
+  const LaserScan a = CastScan(room_a, {0, 0, 0}, testing::UrgFront(), rng);
+  const LaserScan b = CastScan(room_b, {0, 0, 1.0}, testing::UrgFront(), rng);
+  const PolarScanMatcher psm;
+  const PsmMatch m = psm.Match(PrepareScan(a).value(), PrepareScan(b).value());
+  EXPECT_FALSE(m.ok());
+  EXPECT_FALSE(m.why.empty());
+
+  LaserScan empty = a;
+  std::fill(empty.ranges.begin(), empty.ranges.end(), LaserScan::kNoReturn);
+  const PsmMatch e = psm.Match(PrepareScan(a).value(), PrepareScan(empty).value());
+  EXPECT_EQ(e.outcome, PsmOutcome::kTooFewPoints);
+  EXPECT_FALSE(e.why.empty());
+
+  const PsmMatch g = psm.Match(PrepareScan(a).value(), PrepareScan(a).value(),
+                               Pose2{std::nan(""), 0, 0});
+  EXPECT_EQ(g.outcome, PsmOutcome::kBadInput);
+
+  const PsmMatch o = PolarScanMatcher(PsmOptions{.max_iterations = 0})
+                         .Match(PrepareScan(a).value(), PrepareScan(a).value());
+  EXPECT_EQ(o.outcome, PsmOutcome::kBadInput);
+  EXPECT_NE(o.why.find("max_iterations"), std::string::npos);
+}
+
+TEST(Psm, InitialGuessWidensTheBasin) {
+  // 60 degrees off is outside the 20-degree window from identity, but a
+  // 10-degree-resolution hint (as place recognition gives) brings it in.
+  std::mt19937 rng(21);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  const Pose2 X_RC{0.2, -0.1, 60 * kDeg};
+  const LaserScan a = CastScan(room, {0, 0, 0}, testing::UrgFront(), rng);
+  const LaserScan b = CastScan(room, X_RC, testing::UrgFront(), rng);
+  const PolarScan ra = PrepareScan(a).value(), rb = PrepareScan(b).value();
+  const PolarScanMatcher psm;
+  const PsmMatch hinted = psm.Match(ra, rb, Pose2{0, 0, 60 * kDeg + 4 * kDeg});
+  ASSERT_TRUE(hinted.ok()) << hinted.why;
+  EXPECT_LT(TranslationDistance(hinted.X_RC, X_RC), 0.02);
+  EXPECT_LT(RotationDistance(hinted.X_RC, X_RC), 0.5 * kDeg);
+  const PsmMatch blind = psm.Match(ra, rb);
+  EXPECT_FALSE(blind.ok() && TranslationDistance(blind.X_RC, X_RC) < 0.02 &&
+               RotationDistance(blind.X_RC, X_RC) < 0.5 * kDeg);
+}
+
+}  // namespace
+}  // namespace omnimerge::nav

@@ -1,0 +1,119 @@
+// Test and benchmark helper, not library code (header-only, never compiled into
+// omnimerge::nav): an analytic 2-D world of line segments and a seeded laser
+// ray caster, so scan matching and SLAM can be checked against exact ground
+// truth without the simulator.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "robot/measurements.h"
+
+namespace omnimerge::nav::testing {
+
+struct Wall {
+  Point2 a, b;  // m, in world W
+};
+
+struct PolygonRoom {
+  std::vector<Wall> walls;
+
+  void AddBox(double cx, double cy, double hx, double hy, double yaw = 0) {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    Point2 p[4];
+    const double dx[4] = {-hx, hx, hx, -hx}, dy[4] = {-hy, -hy, hy, hy};
+    for (int k = 0; k < 4; ++k) p[k] = {cx + c * dx[k] - s * dy[k], cy + s * dx[k] + c * dy[k]};
+    for (int k = 0; k < 4; ++k) walls.push_back({p[k], p[(k + 1) % 4]});
+  }
+  void AddPolyline(const std::vector<Point2>& pts, bool closed) {
+    for (size_t k = 0; k + 1 < pts.size(); ++k) walls.push_back({pts[k], pts[k + 1]});
+    if (closed && pts.size() > 2) walls.push_back({pts.back(), pts.front()});
+  }
+
+  // Range from p along direction angle a (rad, W) to the nearest wall; +inf if none.
+  double Cast(const Point2& p, double a) const {
+    const double ux = std::cos(a), uy = std::sin(a);
+    double best = std::numeric_limits<double>::infinity();
+    for (const Wall& w : walls) {
+      const double ex = w.b.x - w.a.x, ey = w.b.y - w.a.y;
+      const double den = ux * ey - uy * ex;
+      if (std::abs(den) < 1e-12) continue;
+      const double qx = w.a.x - p.x, qy = w.a.y - p.y;
+      const double t = (qx * ey - qy * ex) / den;   // along the ray
+      const double s = (qx * uy - qy * ux) / den;   // along the wall
+      if (t > 1e-9 && s >= 0 && s <= 1 && t < best) best = t;
+    }
+    return best;
+  }
+};
+
+// A rectangular room with a few random boxes and an alcove, seeded.
+inline PolygonRoom RandomRoom(std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0, 1);
+  PolygonRoom room;
+  const double w = 4 + 3 * U(rng), h = 3.5 + 2 * U(rng);  // m; the 4 m URG sees 3+ walls
+  const double ax = -w / 2 + 1 + (w - 3) * U(rng);  // alcove in the top wall
+  room.AddPolyline({{-w / 2, -h / 2}, {w / 2, -h / 2}, {w / 2, h / 2}, {ax + 1.0, h / 2},
+                    {ax + 1.0, h / 2 + 0.8}, {ax, h / 2 + 0.8}, {ax, h / 2}, {-w / 2, h / 2}},
+                   true);
+  const int boxes = 3 + static_cast<int>(3 * U(rng));
+  for (int k = 0; k < boxes; ++k) {
+    double cx, cy;
+    do {  // keep the middle (where scans are taken) free
+      cx = (U(rng) - 0.5) * (w - 0.8);
+      cy = (U(rng) - 0.5) * (h - 0.8);
+    } while (std::hypot(cx, cy) < 1.2);
+    room.AddBox(cx, cy, 0.1 + 0.3 * U(rng), 0.1 + 0.3 * U(rng), U(rng) * std::numbers::pi);
+  }
+  return room;
+}
+
+// A featureless straight corridor along x: walls at y = +-width/2 from
+// x = -length/2 to length/2, closed at both ends.
+inline PolygonRoom Corridor(double length, double width) {
+  PolygonRoom room;
+  room.AddPolyline({{-length / 2, -width / 2}, {length / 2, -width / 2}, {length / 2, width / 2},
+                    {-length / 2, width / 2}},
+                   true);
+  return room;
+}
+
+struct LaserModel {
+  int beams = 682;                        // URG-04LX: 682 beams over 240 degrees
+  double angle_min = -2.0943951;          // rad
+  double angle_increment = 0.0061359;     // rad
+  double range_min = 0.02;                // m
+  double range_max = 4.0;                 // m
+  double sigma = 0.01;                    // m, Gaussian range noise
+  Pose2 X_BL;                             // mounting pose
+};
+
+inline LaserModel UrgFront() { return LaserModel{.X_BL = {0.17, 0, 0}}; }
+inline LaserModel UrgRear() { return LaserModel{.X_BL = {-0.17, 0, std::numbers::pi}}; }
+
+// A scan of `room` from base pose X_WB with seeded noise.
+inline LaserScan CastScan(const PolygonRoom& room, const Pose2& X_WB, const LaserModel& m,
+                          std::mt19937& rng) {
+  std::normal_distribution<double> N(0, m.sigma);
+  LaserScan s;
+  s.X_BL = m.X_BL;
+  s.angle_min = static_cast<float>(m.angle_min);
+  s.angle_increment = static_cast<float>(m.angle_increment);
+  s.range_min = static_cast<float>(m.range_min);
+  s.range_max = static_cast<float>(m.range_max);
+  const Pose2 X_WL = X_WB * m.X_BL;
+  s.ranges.resize(m.beams);
+  for (int i = 0; i < m.beams; ++i) {
+    const double r = room.Cast({X_WL.x, X_WL.y}, X_WL.theta + s.BeamAngle(i));
+    const double noisy = r + (m.sigma > 0 ? N(rng) : 0.0);
+    s.ranges[i] = (std::isfinite(r) && r <= m.range_max && noisy >= m.range_min)
+                      ? static_cast<float>(noisy)
+                      : LaserScan::kNoReturn;
+  }
+  return s;
+}
+
+}  // namespace omnimerge::nav::testing
