@@ -1,0 +1,54 @@
+#include "app/route_driver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace omnimerge::app {
+
+RouteDriver::RouteDriver(std::vector<Point2> route, bool loop, const RouteDriverOptions& options)
+    : route_(std::move(route)), loop_(loop), o_(options) {
+  if (loop_ && !route_.empty()) route_.push_back(route_.front());
+}
+
+VelocityCommand RouteDriver::Command(const Pose2& X_WB, double front_clearance_m) {
+  VelocityCommand cmd;
+  while (next_ < route_.size() &&
+         std::hypot(route_[next_].x - X_WB.x, route_[next_].y - X_WB.y) < o_.waypoint_radius_m) {
+    ++next_;
+  }
+  if (next_ >= route_.size()) return cmd;
+  // Lookahead point: along the segment towards the next waypoint.
+  const Point2 target = route_[next_];
+  const Pose2 X_BW = X_WB.Inverse();
+  const Point2 t_B = X_BW * target;
+  const double heading_error = std::atan2(t_B.y, t_B.x);
+  const double dist = std::hypot(t_B.x, t_B.y);
+  if (std::abs(heading_error) > 0.8 || front_clearance_m < o_.stop_distance_m) {
+    // Turn in place towards the target (or away from the obstacle).
+    cmd.angular_radps = std::copysign(o_.max_angular_radps * 0.6,
+                                      front_clearance_m < o_.stop_distance_m && std::abs(heading_error) < 0.8
+                                          ? 1.0 : heading_error);
+    return cmd;
+  }
+  const double l = std::max(o_.lookahead_m, 1e-3);
+  const double curvature = 2 * t_B.y / (std::min(dist, l) * std::min(dist, l) + 1e-9);
+  const double slow = std::clamp(front_clearance_m / 1.0, 0.3, 1.0) *
+                      std::clamp(1.0 - std::abs(heading_error) / 1.2, 0.3, 1.0);
+  cmd.linear_mps = o_.cruise_mps * slow * std::min(1.0, dist / 0.3 + 0.3);
+  cmd.angular_radps = std::clamp(curvature * cmd.linear_mps, -o_.max_angular_radps, o_.max_angular_radps);
+  return cmd;
+}
+
+double FrontClearance(const LaserScan& scan, double half_width_rad) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < scan.ranges.size(); ++i) {
+    const double a = scan.BeamAngle(i);
+    if (std::abs(a) <= half_width_rad && std::isfinite(scan.ranges[i])) {
+      best = std::min<double>(best, scan.ranges[i]);
+    }
+  }
+  return best;
+}
+
+}  // namespace omnimerge::app
