@@ -99,7 +99,9 @@ WheelTravel BaseDynamics::Step(double dt, BaseState* s) {
 
   // 2. Wheel impulses (body frame: f forward, l left).
   const double m = body_->GetMass(), inertia = body_->GetInertia();
-  const double th = body_->GetAngle();
+  // Drive along the mid-step heading, so each step's chord follows the arc
+  // the wheels roll (Box2D moves the body along its new velocity).
+  const double th = body_->GetAngle() + 0.5 * s->w_ref * dt;
   const double c = std::cos(th), sn = std::sin(th);
   const b2Vec2 v = body_->GetLinearVelocity();
   const double u = v.x * c + v.y * sn, lat = -v.x * sn + v.y * c;

@@ -105,10 +105,11 @@ uint64_t SimState::Hash() const {
   return h.value();
 }
 
-SimulatedRobot::SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose2& X_WB)
+SimulatedRobot::SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose2& X_WB,
+                               std::optional<uint64_t> seed_override)
     : model_(std::move(model)) {
   OM_CHECK(model_ != nullptr && X_WB.IsFinite());
-  const uint64_t seed = model_->options().seed;
+  const uint64_t seed = seed_override.value_or(model_->options().seed);
   state_.base.X_WB = X_WB;
   state_.odometry_rng = Rng(StreamSeed(seed, kOdometryStream));
   for (size_t i = 0; i < model_->lasers().size(); ++i) {

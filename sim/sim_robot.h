@@ -21,6 +21,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "robot/robot_interface.h"
@@ -148,7 +149,10 @@ struct SimState {
 class SimulatedRobot : public Robot {
  public:
   // A robot at X_WB (ground truth) at time 0; odometry starts at identity.
-  SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose2& X_WB);
+  // Its noise streams derive from `seed` (default: the model's options.seed),
+  // so one model serves many seeded runs.
+  SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose2& X_WB,
+                 std::optional<uint64_t> seed = std::nullopt);
   ~SimulatedRobot() override;
 
   const RobotDescription& description() const override { return model_->description(); }
