@@ -55,7 +55,7 @@ bool GetScan(ByteReader& r, LaserScan* s) {
 std::vector<uint8_t> EncodeRefs(const SavedMap& m) {
   ByteWriter w;
   w.Put<uint32_t>(static_cast<uint32_t>(m.references.size()));
-  for (const ReferenceScan& ref : m.references) {
+  for (const SavedReference& ref : m.references) {
     w.Put<int64_t>(ref.stamp.nanoseconds());
     w.PutPose(ref.X_MR);
     w.Put<uint32_t>(static_cast<uint32_t>(ref.scans.size()));
@@ -72,7 +72,7 @@ Status DecodeRefs(ByteReader& r, SavedMap* m) {
   if (!r.Get(&n) || n > (1u << 24)) return DataLoss("reference count is missing or absurd");
   m->references.resize(n);
   for (uint32_t i = 0; i < n; ++i) {
-    ReferenceScan& ref = m->references[i];
+    SavedReference& ref = m->references[i];
     int64_t ns;
     uint32_t k;
     if (!r.Get(&ns) || !r.GetPose(&ref.X_MR) || !r.Get(&k) || k > 64) {

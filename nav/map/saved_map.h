@@ -27,12 +27,12 @@ namespace omnimerge::nav {
 
 inline constexpr uint32_t kMapFormatVersion = 1;
 
-struct ReferenceScan {
+struct SavedReference {
   Time stamp;                          // when it was taken
   Pose2 X_MR;                          // reference R (base pose then) in map frame M
   std::vector<std::string> sensor_ids; // one per scan
   std::vector<LaserScan> scans;        // raw scans taken there, mounting poses included
-  bool operator==(const ReferenceScan&) const = default;
+  bool operator==(const SavedReference&) const = default;
 };
 
 struct MapPicture {
@@ -45,7 +45,7 @@ struct MapPicture {
 
 struct SavedMap {
   std::string name;                            // e.g. "lab G15, run 1"
-  std::vector<ReferenceScan> references;
+  std::vector<SavedReference> references;
   Eigen::VectorXd state;                       // [theta_v, x_v, y_v, L_1 (x, y, phi), ...] in M
   Eigen::MatrixXd covariance;                  // matching, m^2 / rad^2
   std::vector<std::pair<int, int>> edges;      // topological graph over reference indices

@@ -18,7 +18,7 @@ SavedMap MakeMap(int n, uint64_t seed) {
   m.covariance = A * A.transpose();
   m.covariance = 0.5 * (m.covariance + m.covariance.transpose());
   for (int i = 0; i < n; ++i) {
-    ReferenceScan ref;
+    SavedReference ref;
     ref.stamp = Time::FromSeconds(i * 1.5);
     ref.X_MR = {0.7 * i, 0.1 * i, 0.05 * i};
     for (const char* id : {"laser_front", "laser_rear"}) {

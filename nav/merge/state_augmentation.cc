@@ -89,87 +89,48 @@ Status AugmentState(const Eigen::Vector3d& H, const Eigen::Matrix3d& R, Eigen::V
   return Status::Ok();
 }
 
-void TransformState(const Pose2& X_NM, Eigen::VectorXd* X, Eigen::MatrixXd* P) {
-  const int n = static_cast<int>(X->size());
-  const double c = std::cos(X_NM.theta), s = std::sin(X_NM.theta);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Identity(n, n);
-  // Robot block (theta, x, y).
-  const Pose2 robot = X_NM * RobotPose(*X);
-  (*X)(0) = robot.theta;
-  (*X)(1) = robot.x;
-  (*X)(2) = robot.y;
-  J(1, 1) = c; J(1, 2) = -s;
-  J(2, 1) = s; J(2, 2) = c;
-  for (int i = 0; LandmarkIndex(i) + 2 < n; ++i) {
-    const int k = LandmarkIndex(i);
-    const Pose2 L = X_NM * LandmarkPose(*X, i);
-    (*X)(k) = L.x;
-    (*X)(k + 1) = L.y;
-    (*X)(k + 2) = L.theta;
-    J(k, k) = c; J(k, k + 1) = -s;
-    J(k + 1, k) = s; J(k + 1, k + 1) = c;
-  }
-  *P = J * (*P) * J.transpose();
-}
-
-Result<MergeResult> MergeLoadedMap(const LoadedMapState& loaded, int current_ref, int loaded_ref,
-                                   const Pose2& z, const Eigen::Matrix3d& Sigma_z,
-                                   Eigen::VectorXd* X, Eigen::MatrixXd* P) {
-  const int n_loaded = static_cast<int>(loaded.references.size());
-  const int n_current = (static_cast<int>(X->size()) - 3) / 3;
-  if (loaded.covariance.rows() != 3 * n_loaded || loaded.covariance.cols() != 3 * n_loaded) {
-    return InvalidArgument("merge: loaded map has " + std::to_string(n_loaded) +
+Result<MergePlan> PlanMerge(const LoadedMapState& loaded, int loaded_ref, const Pose2& x_v,
+                            const Pose2& L_a, const Eigen::Matrix3d& P_vv,
+                            const Eigen::Matrix3d& P_av, const Eigen::Matrix3d& P_aa,
+                            const Pose2& z, const Eigen::Matrix3d& Sigma_z) {
+  const int n = static_cast<int>(loaded.references.size());
+  if (loaded.covariance.rows() != 3 * n || loaded.covariance.cols() != 3 * n) {
+    return InvalidArgument("merge: loaded map has " + std::to_string(n) +
                            " references but a covariance of size " +
                            std::to_string(loaded.covariance.rows()));
   }
-  if (current_ref < 0 || current_ref >= n_current || loaded_ref < 0 || loaded_ref >= n_loaded) {
-    return InvalidArgument("merge: reference index out of range (current " +
-                           std::to_string(current_ref) + " of " + std::to_string(n_current) +
-                           ", loaded " + std::to_string(loaded_ref) + " of " +
-                           std::to_string(n_loaded) + ")");
+  if (loaded_ref < 0 || loaded_ref >= n) {
+    return InvalidArgument("merge: loaded reference " + std::to_string(loaded_ref) +
+                           " out of range (map has " + std::to_string(n) + ")");
   }
-  if (!z.IsFinite() || !Sigma_z.allFinite()) return InvalidArgument("merge: match is not finite");
-
-  const Pose2 L_a = LandmarkPose(*X, current_ref);
-  const Pose2 L_j = loaded.references[loaded_ref];
-  MergeResult result;
-  result.X_M2M1 = L_j * z * L_a.Inverse();
-
-  // Covariance of L_a given x_v (Schur complement), in (x, y, theta) order.
-  const int ka = LandmarkIndex(current_ref);
-  const Eigen::Matrix3d Pvv = P->topLeftCorner<3, 3>();
-  const Eigen::Matrix3d Paa = P->block<3, 3>(ka, ka);
-  const Eigen::Matrix3d Pav = P->block<3, 3>(ka, 0);
-  Eigen::Matrix3d Paa_given_v = Paa;
-  if (Pvv.determinant() > 1e-300) {
-    Paa_given_v = Paa - Pav * Pvv.ldlt().solve(Pav.transpose());
-    Paa_given_v = 0.5 * (Paa_given_v + Paa_given_v.transpose());
+  if (!z.IsFinite() || !Sigma_z.allFinite() || !x_v.IsFinite() || !L_a.IsFinite() ||
+      !P_vv.allFinite() || !P_av.allFinite() || !P_aa.allFinite()) {
+    return InvalidArgument("merge: match or state is not finite");
   }
+  MergePlan plan;
+  const Pose2& L_j = loaded.references[loaded_ref];
+  plan.X_M2M1 = L_j * z * L_a.Inverse();
 
-  TransformState(result.X_M2M1, X, P);
-  const Pose2 x_v = RobotPose(*X);  // now in M2
-  // Parameters expressed in frame M2 for L_a (the same rigid transform).
-  const Pose2 L_a2 = result.X_M2M1 * L_a;
-  const double c = std::cos(result.X_M2M1.theta), s = std::sin(result.X_M2M1.theta);
-  Eigen::Matrix3d Rot = Eigen::Matrix3d::Identity();
-  Rot(0, 0) = c; Rot(0, 1) = -s; Rot(1, 0) = s; Rot(1, 1) = c;
-  const Eigen::Matrix3d Paa2 = Rot * Paa_given_v * Rot.transpose();
-
-  for (int i = 0; i < n_loaded; ++i) {
+  // Covariance of L_a given x_v (Schur complement).
+  Eigen::Matrix3d P_aa_v = P_aa;
+  if (P_vv.determinant() > 1e-300) {
+    P_aa_v = P_aa - P_av * P_vv.ldlt().solve(P_av.transpose());
+    P_aa_v = 0.5 * (P_aa_v + P_aa_v.transpose());
+  }
+  for (int i = 0; i < n; ++i) {
     Eigen::Matrix<double, 12, 1> q;
-    q << Vec(L_a2), Vec(z), Vec(L_j), Vec(loaded.references[i]);
+    q << Vec(L_a), Vec(z), Vec(L_j), Vec(loaded.references[i]);
     Eigen::Matrix<double, 12, 12> Sigma = Eigen::Matrix<double, 12, 12>::Zero();
-    Sigma.block<3, 3>(0, 0) = Paa2;
+    Sigma.block<3, 3>(0, 0) = P_aa_v;
     Sigma.block<3, 3>(3, 3) = Sigma_z;
     Sigma.block<3, 3>(6, 6) = loaded.covariance.block<3, 3>(3 * loaded_ref, 3 * loaded_ref);
     Sigma.block<3, 3>(9, 9) = loaded.covariance.block<3, 3>(3 * i, 3 * i);
     Sigma.block<3, 3>(6, 9) = loaded.covariance.block<3, 3>(3 * loaded_ref, 3 * i);
     Sigma.block<3, 3>(9, 6) = Sigma.block<3, 3>(6, 9).transpose();
-    // Central-difference Jacobian of H_i over q (a handful of 3x3 products).
+    // Central-difference Jacobian of H_i over q (twelve small pose products).
     Eigen::Matrix<double, 3, 12> J;
-    const Eigen::Vector3d H = RelativeRef(x_v, q);
     for (int k = 0; k < 12; ++k) {
-      const double h = 1e-6;
+      constexpr double h = 1e-6;
       Eigen::Matrix<double, 12, 1> qp = q, qm = q;
       qp(k) += h;
       qm(k) -= h;
@@ -178,11 +139,27 @@ Result<MergeResult> MergeLoadedMap(const LoadedMapState& loaded, int current_ref
       J.col(k) = d / (2 * h);
     }
     Eigen::Matrix3d R = J * Sigma * J.transpose();
-    R = 0.5 * (R + R.transpose());
-    OM_RETURN_IF_ERROR(AugmentState(H, R, X, P));
-    result.appended_landmarks.push_back(static_cast<int>((X->size() - 3) / 3) - 1);
+    plan.H.push_back(RelativeRef(x_v, q));
+    plan.R.push_back(0.5 * (R + R.transpose()));
   }
-  return result;
+  return plan;
+}
+
+Result<Pose2> MergeLoadedMap(const LoadedMapState& loaded, int current_ref, int loaded_ref,
+                             const Pose2& z, const Eigen::Matrix3d& Sigma_z, Eigen::VectorXd* X,
+                             Eigen::MatrixXd* P) {
+  const int n_current = (static_cast<int>(X->size()) - 3) / 3;
+  if (current_ref < 0 || current_ref >= n_current) {
+    return InvalidArgument("merge: current reference " + std::to_string(current_ref) +
+                           " out of range (state has " + std::to_string(n_current) + ")");
+  }
+  const int ka = LandmarkIndex(current_ref);
+  OM_ASSIGN_OR_RETURN(MergePlan plan,
+                      PlanMerge(loaded, loaded_ref, RobotPose(*X), LandmarkPose(*X, current_ref),
+                                P->topLeftCorner<3, 3>(), P->block<3, 3>(ka, 0),
+                                P->block<3, 3>(ka, ka), z, Sigma_z));
+  for (size_t i = 0; i < plan.H.size(); ++i) OM_RETURN_IF_ERROR(AugmentState(plan.H[i], plan.R[i], X, P));
+  return plan.X_M2M1;
 }
 
 }  // namespace omnimerge::nav

@@ -19,7 +19,7 @@
 // P_{L_i^new L_i^new} of Eq. (17) (a typesetting slip). When merging a loaded
 // map, each of its reference scans is appended "one by one" this way with H_i
 // = the pose of loaded reference i relative to the robot (through the merge
-// transform) and R_i its first-order covariance (see MergeLoadedMap).
+// transform) and R_i its first-order covariance (see PlanMerge).
 #pragma once
 
 #include <Eigen/Core>
@@ -47,11 +47,6 @@ Eigen::Matrix3d InitJacobianMeasurement(const Eigen::Vector3d& x_v, const Eigen:
 Status AugmentState(const Eigen::Vector3d& H, const Eigen::Matrix3d& R, Eigen::VectorXd* X,
                     Eigen::MatrixXd* P);
 
-// Re-expresses the whole state in another frame: the robot pose and every
-// landmark are premultiplied by X_NM (new frame N <- old frame M). The
-// transform is taken as exact, so P is rotated, not inflated.
-void TransformState(const Pose2& X_NM, Eigen::VectorXd* X, Eigen::MatrixXd* P);
-
 // A loaded map: its reference poses (in its own frame M2) and covariance
 // (3 n x 3 n, landmark blocks in the same (x, y, phi) layout, no robot part).
 struct LoadedMapState {
@@ -59,27 +54,44 @@ struct LoadedMapState {
   Eigen::MatrixXd covariance;     // 3n x 3n, m^2 / rad^2
 };
 
-struct MergeResult {
-  Pose2 X_M2M1;                      // the current map frame M1 expressed in the loaded map's frame M2
-  std::vector<int> appended_landmarks;  // state indices (landmark numbers) of the loaded references
+// What a merge appends: the frame relation and, per loaded reference, the
+// measurement H_i and its covariance R_i for AugmentState (Eqs. (14)-(17)).
+struct MergePlan {
+  Pose2 X_M2M1;                        // the current map frame M1 in the loaded map's frame M2
+  std::vector<Eigen::Vector3d> H;      // loaded reference i relative to the robot (x, y, phi)
+  std::vector<Eigen::Matrix3d> R;      // its covariance given the robot pose
 };
 
-// The whole merge of seed 000 section V. The match says the current
-// reference scan `current_ref` (a landmark of the state, frame M1) was seen
-// from loaded reference `loaded_ref` at relative pose z = X_{Lj,La} (PSM
-// result, covariance Sigma_z). Then:
-//   X_M2M1 = L_j * z * L_a^-1;  the state is transformed into M2;
-//   each loaded reference i is appended with H_i = x_v^-1 * L_i, i.e.
-//   H_i = x_v^-1 * L_a * z^-1 * L_j^-1 * L_i (independent of the frame M2).
+// The merge of seed 000 section V. PSM says the current reference scan L_a
+// (in M1) was seen from loaded reference L_j (in M2) at relative pose
+// z = X_{Lj,La} with covariance Sigma_z. Then X_M2M1 = L_j * z * L_a^-1 and
+// each loaded reference i, relative to the robot x_v, is
+//   H_i = x_v^-1 * L_a * z^-1 * L_j^-1 * L_i       (independent of any frame).
 // R_i, read as: the covariance of H_i *given the robot pose* (Eq. (17) adds
 // the robot's own uncertainty through D_L P_xvxv D_L^T, so R_i must not count
 // it again): R_i = J Sigma J^T with J the Jacobian of H_i over
-// (L_a, z, L_j, L_i), Sigma their joint covariance: for L_a the Schur
+// (L_a, z, L_j, L_i) and Sigma their joint covariance: for L_a the Schur
 // complement P_aa - P_av P_vv^-1 P_va (L_a conditioned on x_v), Sigma_z, and
 // the loaded map's blocks of L_j and L_i with their cross-covariance.
-// Afterwards the state holds both maps in frame M2.
-Result<MergeResult> MergeLoadedMap(const LoadedMapState& loaded, int current_ref, int loaded_ref,
-                                   const Pose2& z, const Eigen::Matrix3d& Sigma_z,
-                                   Eigen::VectorXd* X, Eigen::MatrixXd* P);
+//
+// Seed 000 transforms the current map into the loaded map's frame before
+// appending; here the appended references are placed relative to the robot,
+// so the merged state stays in the current frame M1 (the same merged map up
+// to the one rigid transform X_M2M1, which is reported). This keeps the
+// robot's frame and every landmark index stable during a run.
+//
+// x_v: robot (x, y, theta) in M1; P_vv, P_av, P_aa: covariance blocks in
+// state order (robot (theta, x, y), landmark (x, y, phi)).
+Result<MergePlan> PlanMerge(const LoadedMapState& loaded, int loaded_ref, const Pose2& x_v,
+                            const Pose2& L_a, const Eigen::Matrix3d& P_vv,
+                            const Eigen::Matrix3d& P_av, const Eigen::Matrix3d& P_aa,
+                            const Pose2& z, const Eigen::Matrix3d& Sigma_z);
+
+// PlanMerge applied to a raw state [theta_v, x_v, y_v, L_1..L_n] whose
+// landmark `current_ref` is L_a: appends every loaded reference with
+// AugmentState; returns the plan's X_M2M1.
+Result<Pose2> MergeLoadedMap(const LoadedMapState& loaded, int current_ref, int loaded_ref,
+                             const Pose2& z, const Eigen::Matrix3d& Sigma_z, Eigen::VectorXd* X,
+                             Eigen::MatrixXd* P);
 
 }  // namespace omnimerge::nav

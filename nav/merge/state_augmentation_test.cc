@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <Eigen/Cholesky>
 #include <random>
 
 namespace omnimerge::nav {
@@ -130,41 +131,63 @@ TEST(MergeLoadedMap, RecoversTheTrueFrameAndPlacesLoadedReferences) {
   auto merged = MergeLoadedMap(loaded, 2, 0, z, 1e-5 * Eigen::Matrix3d::Identity(), &X, &P);
   ASSERT_TRUE(merged.ok()) << merged.status().message();
   const Pose2 truth = X_W_M2.Inverse() * X_W_M1;
-  EXPECT_NEAR(TranslationDistance(merged->X_M2M1, truth), 0, 1e-9);
-  EXPECT_NEAR(RotationDistance(merged->X_M2M1, truth), 0, 1e-9);
+  EXPECT_NEAR(TranslationDistance(*merged, truth), 0, 1e-9);
+  EXPECT_NEAR(RotationDistance(*merged, truth), 0, 1e-9);
   ASSERT_EQ(X.size(), 3 + 3 * 6);
   for (int i = 0; i < 3; ++i) {
-    const Pose2 expected = X_W_M2.Inverse() * loaded_W[i];
-    const Pose2 got = LandmarkPose(X, merged->appended_landmarks[i]);
+    const Pose2 expected = X_W_M1.Inverse() * loaded_W[i];  // the state stays in M1
+    const Pose2 got = LandmarkPose(X, 3 + i);
     EXPECT_NEAR(TranslationDistance(got, expected), 0, 1e-9) << i;
     EXPECT_NEAR(RotationDistance(got, expected), 0, 1e-9) << i;
-    const Pose2 cur = LandmarkPose(X, i);
-    EXPECT_NEAR(TranslationDistance(cur, X_W_M2.Inverse() * current_W[i]), 0, 1e-9);
   }
   // Covariance stays symmetric positive definite.
   EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(), 0);
   // The matched loaded reference is known relative to the robot better than a
   // far one (its R has no loaded-map relative uncertainty added).
-  const int kj = LandmarkIndex(merged->appended_landmarks[0]);
-  const int kf = LandmarkIndex(merged->appended_landmarks[2]);
+  const int kj = LandmarkIndex(3), kf = LandmarkIndex(5);
   const double near_var = P.block(kj, kj, 2, 2).trace(), far_var = P.block(kf, kf, 2, 2).trace();
   EXPECT_LT(near_var, far_var);
 }
 
-TEST(TransformState, PreservesRelativePosesAndUncertaintySize) {
-  std::mt19937_64 rng(3);
-  Eigen::VectorXd X(9);
-  X << 0.3, 1, 2, 3, 4, 0.5, -1, 2, -2;
-  Eigen::MatrixXd P = RandomCovariance(9, rng, 0.1);
-  Eigen::VectorXd X2 = X;
-  Eigen::MatrixXd P2 = P;
-  TransformState({5, -2, 1.3}, &X2, &P2);
-  const Pose2 a = RobotPose(X).Between(LandmarkPose(X, 1));
-  const Pose2 b = RobotPose(X2).Between(LandmarkPose(X2, 1));
-  EXPECT_NEAR(TranslationDistance(a, b), 0, 1e-12);
-  EXPECT_NEAR(RotationDistance(a, b), 0, 1e-12);
-  EXPECT_NEAR(P.trace(), P2.trace(), 1e-12);  // a rotation of the covariance
+// R_i of PlanMerge is first-order propagation: compare with Monte Carlo.
+TEST(PlanMerge, CovarianceMatchesMonteCarloGivenTheRobot) {
+  std::mt19937_64 rng(9);
+  const Pose2 x_v{1.0, 0.5, 0.3}, L_a{0.9, 0.4, 0.25};
+  LoadedMapState loaded;
+  loaded.references = {{0, 0, 0}, {1.5, 0.5, 0.7}};
+  loaded.covariance = Eigen::MatrixXd::Zero(6, 6);
+  loaded.covariance.block<3, 3>(0, 0) = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  loaded.covariance.block<3, 3>(3, 3) = Eigen::Vector3d(4e-4, 4e-4, 4e-5).asDiagonal();
+  const Eigen::Matrix3d Sz = Eigen::Vector3d(2e-4, 1e-4, 2e-5).asDiagonal();
+  const Eigen::Matrix3d Paa = Eigen::Vector3d(3e-4, 3e-4, 3e-5).asDiagonal();
+  const Pose2 z{0.2, -0.1, 0.05};
+  auto plan = PlanMerge(loaded, 0, x_v, L_a, 1e-3 * Eigen::Matrix3d::Identity(),
+                        Eigen::Matrix3d::Zero(), Paa, z, Sz);
+  ASSERT_TRUE(plan.ok());
+  // Sample the inputs independently (P_av = 0, so L_a given x_v is P_aa).
+  std::normal_distribution<double> g(0, 1);
+  auto draw = [&](const Pose2& p, const Eigen::Matrix3d& C) {
+    const Eigen::Matrix3d Lc = C.llt().matrixL();
+    const Eigen::Vector3d e = Lc * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    return Pose2{p.x + e(0), p.y + e(1), p.theta + e(2)};
+  };
+  const int kN = 20000;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int k = 0; k < kN; ++k) {
+    const Pose2 a = draw(L_a, Paa), zz = draw(z, Sz);
+    const Pose2 j = draw(loaded.references[0], loaded.covariance.block<3, 3>(0, 0));
+    const Pose2 i = draw(loaded.references[1], loaded.covariance.block<3, 3>(3, 3));
+    const Pose2 H = x_v.Inverse() * a * zz.Inverse() * j.Inverse() * i;
+    Eigen::Vector3d d(H.x - plan->H[1](0), H.y - plan->H[1](1), NormalizeAngle(H.theta - plan->H[1](2)));
+    C += d * d.transpose();
+  }
+  C /= kN;
+  // Sample variances have relative standard error sqrt(2 / N) ~ 1 %; allow 5 %
+  // plus the (small) second-order terms the linearisation drops.
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_NEAR(C(r, r), plan->R[1](r, r), 0.05 * plan->R[1](r, r)) << r;
+  }
 }
 
 }  // namespace
