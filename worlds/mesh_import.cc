@@ -19,26 +19,32 @@ void AddNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
   for (unsigned mi = 0; mi < node->mNumMeshes; ++mi) {
     const aiMesh* mesh = scene->mMeshes[node->mMeshes[mi]];
     if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const uint32_t base = static_cast<uint32_t>(out->positions.size());
-    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-      const aiVector3D p = T * mesh->mVertices[v];
-      out->positions.push_back({float(p.x * scale), float(p.y * scale), float(p.z * scale)});
-      aiVector3D n(0, 0, 1);
-      if (mesh->HasNormals()) {
-        n = R * mesh->mNormals[v];
-        n.Normalize();
-      }
-      out->normals.push_back({n.x, n.y, n.z});
-      if (mesh->HasTextureCoords(0)) {
-        out->uvs.push_back({mesh->mTextureCoords[0][v].x, mesh->mTextureCoords[0][v].y});
-      } else {
-        out->uvs.push_back({float(p.x * scale), float(p.y * scale)});
-      }
-    }
+    auto uv = [&](unsigned v, const aiVector3D& p) -> std::array<float, 2> {
+      if (mesh->HasTextureCoords(0)) return {mesh->mTextureCoords[0][v].x, mesh->mTextureCoords[0][v].y};
+      return {float(p.x * scale), float(p.y * scale)};
+    };
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;
-      out->triangles.push_back({base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
+      aiVector3D p[3];
+      for (int k = 0; k < 3; ++k) p[k] = T * mesh->mVertices[face.mIndices[k]];
+      // Flat face normal (counter-clockwise = outside) when the file has none.
+      aiVector3D fn = (p[1] - p[0]) ^ (p[2] - p[0]);
+      if (fn.Length() <= 0) continue;  // degenerate
+      fn.Normalize();
+      const uint32_t base = static_cast<uint32_t>(out->positions.size());
+      for (int k = 0; k < 3; ++k) {
+        const unsigned v = face.mIndices[k];
+        aiVector3D n = fn;
+        if (mesh->HasNormals()) {
+          n = R * mesh->mNormals[v];
+          if (n.Length() > 0) n.Normalize(); else n = fn;
+        }
+        out->positions.push_back({float(p[k].x * scale), float(p[k].y * scale), float(p[k].z * scale)});
+        out->normals.push_back({n.x, n.y, n.z});
+        out->uvs.push_back(uv(v, p[k]));
+      }
+      out->triangles.push_back({base, base + 1, base + 2});
       out->triangle_material.push_back(0);
       out->triangle_kind.push_back(SurfaceKind::kFurniture);
       out->triangle_source.push_back(0);
@@ -57,10 +63,9 @@ Result<TriangleMesh> LoadMeshFile(const std::string& path, double scale) {
   if (!std::ifstream(path)) return NotFound("mesh file '" + path + "' cannot be read");
   if (!(scale > 0) || !std::isfinite(scale)) return InvalidArgument("mesh scale must be > 0");
   Assimp::Importer importer;
-  // Flat normals only where the file has none (aiProcess_GenNormals keeps
-  // existing ones); degenerate triangles dropped; NaNs caught.
-  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_GenNormals | aiProcess_FindInvalidData |
+  // Normals are computed here (flat, per face) when the file has none;
+  // degenerate triangles dropped; NaNs caught.
+  const unsigned flags = aiProcess_Triangulate | aiProcess_FindInvalidData |
                          aiProcess_FindDegenerates | aiProcess_SortByPType |
                          aiProcess_ValidateDataStructure;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -4,7 +4,9 @@
 // The result is in the file's own frame, multiplied by `scale` (file units ->
 // m), with z up as stored in the file (no axis conversion: author meshes z up,
 // or rotate them before export). Every node transform of the scene is applied.
-// Normals: taken from the file when present, else computed per face (flat).
+// Normals: taken from the file when present, else computed per face (flat,
+// counter-clockwise winding = outside); the result is a triangle soup (three
+// vertices per triangle).
 // UVs: the file's first UV channel when present, else a planar projection
 // (u = x, v = y, in m). Material indices are all 0 (the furniture entry picks
 // the material).
