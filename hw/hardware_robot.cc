@@ -175,4 +175,12 @@ Status HardwareRobot::SpinUntil(Time until, SensorSink& sink) {
   return Status::Ok();
 }
 
+Result<std::unique_ptr<Robot>> OpenHardwareRobot(const std::string& path,
+                                                 std::function<void(const std::string&)> events) {
+  OM_ASSIGN_OR_RETURN(const HardwareConfig config, LoadHardwareConfig(path));
+  OM_ASSIGN_OR_RETURN(std::unique_ptr<HardwareRobot> robot, HardwareRobot::Start(config));
+  robot->set_event_listener(std::move(events));
+  return std::unique_ptr<Robot>(std::move(robot));
+}
+
 }  // namespace omnimerge::hw

@@ -161,4 +161,9 @@ class HardwareRobot : public Robot {
   std::function<void(const std::string&)> listener_;
 };
 
+// What `--hw FILE.yaml` calls: loads the file and starts the robot.
+// `events` (may be empty) receives device state changes as one-line messages.
+Result<std::unique_ptr<Robot>> OpenHardwareRobot(const std::string& path,
+                                                 std::function<void(const std::string&)> events = {});
+
 }  // namespace omnimerge::hw
