@@ -1,0 +1,402 @@
+#include "nav/slam/ekf_slam.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace omnimerge::nav {
+namespace {
+
+// Covariance of the inverse pose: J * C * J^T with J = d inv(p) / d p, (x, y, theta).
+Eigen::Matrix3d InverseJacobian(const Pose2& p) {
+  const double c = std::cos(p.theta), s = std::sin(p.theta);
+  Eigen::Matrix3d J;
+  J << -c, -s, s * p.x - c * p.y,  //
+      s, -c, c * p.x + s * p.y,    //
+      0, 0, -1;
+  return J;
+}
+
+bool FiniteSymmetricPsd3(const Eigen::Matrix3d& m) {
+  if (!m.allFinite()) return false;
+  Eigen::LLT<Eigen::Matrix3d> llt(0.5 * (m + m.transpose()));
+  return llt.info() == Eigen::Success;
+}
+
+}  // namespace
+
+Status WheelNoise::Validate() const {
+  if (!(wheel_base_m > 0) || !std::isfinite(wheel_base_m)) {
+    return InvalidArgument("odometry: wheel_base must be > 0");
+  }
+  if (!(left_var_per_m >= 0) || !(right_var_per_m >= 0) || !(base_var_per_m >= 0) ||
+      !(floor_var >= 0)) {
+    return InvalidArgument("odometry: variances must be >= 0");
+  }
+  return Status::Ok();
+}
+
+Status EkfSlamOptions::Validate() const {
+  if (lasers.empty() || lasers.size() > 2) {
+    return InvalidArgument("slam: lasers must name one or two sensors");
+  }
+  OM_RETURN_IF_ERROR(odometry.Validate());
+  OM_RETURN_IF_ERROR(prep.Validate());
+  OM_RETURN_IF_ERROR(psm.Validate());
+  if (!(reference_spacing_m > 0) || !(reference_rotation_rad > 0)) {
+    return InvalidArgument("slam: reference_spacing and reference_rotation must be > 0");
+  }
+  if (!(reobserve_radius_m > 0)) return InvalidArgument("slam: reobserve_radius must be > 0");
+  if (max_matches_per_scan < 1) return InvalidArgument("slam: max_matches_per_scan must be >= 1");
+  if (!(update_min_travel_m >= 0) || !(update_min_rotation_rad >= 0)) {
+    return InvalidArgument("slam: update_min_travel and update_min_rotation must be >= 0");
+  }
+  if (!(gate_chi2 > 0) || !(loop_gate_chi2 > 0)) return InvalidArgument("slam: gates must be > 0");
+  if (!(pair_max_dt_s > 0)) return InvalidArgument("slam: pair_max_dt must be > 0");
+  return Status::Ok();
+}
+
+Result<EkfSlam> EkfSlam::Create(const EkfSlamOptions& options) {
+  OM_RETURN_IF_ERROR(options.Validate());
+  return EkfSlam(options);
+}
+
+EkfSlam::EkfSlam(const EkfSlamOptions& options) : options_(options), psm_(options.psm) {
+  Reserve(3 + 3 * 64);
+  x_.setZero();
+  P_.setZero();
+}
+
+void EkfSlam::Reserve(int n) {
+  if (x_.size() >= n) return;
+  int cap = std::max<int>(static_cast<int>(x_.size()), 3);
+  while (cap < n) cap = 3 + 2 * (cap - 3) + 3;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(cap);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(cap, cap);
+  if (x_.size() > 0) {
+    x.head(n_) = x_.head(n_);
+    P.topLeftCorner(n_, n_) = P_.topLeftCorner(n_, n_);
+  }
+  x_.swap(x);
+  P_.swap(P);
+}
+
+Pose2 EkfSlam::robot_pose() const { return {x_(1), x_(2), NormalizeAngle(x_(0))}; }
+Eigen::Matrix3d EkfSlam::robot_covariance() const { return P_.topLeftCorner<3, 3>(); }
+Pose2 EkfSlam::landmark_pose(int i) const {
+  OM_CHECK(i >= 0 && i < landmarks());
+  const int k = 3 + 3 * i;
+  return {x_(k), x_(k + 1), NormalizeAngle(x_(k + 2))};
+}
+
+void EkfSlam::AddOdometry(const Odometry& odometry) {
+  ++stats_.odometry;
+  if (!std::isfinite(odometry.left_m) || !std::isfinite(odometry.right_m) ||
+      std::abs(odometry.left_m) > 10 || std::abs(odometry.right_m) > 10) {
+    ++stats_.scans_ignored;  // a broken odometry message: skipped, never fused
+    return;
+  }
+  Predict(odometry.left_m, odometry.right_m);
+}
+
+void EkfSlam::Predict(double dl, double dr) {
+  if (!std::isfinite(dl) || !std::isfinite(dr)) return;
+  const WheelNoise& w = options_.odometry;
+  const double b = w.wheel_base_m;
+  const double ds = 0.5 * (dl + dr), dth = (dr - dl) / b;
+  const double th = x_(0), thm = th + 0.5 * dth;
+  const double cm = std::cos(thm), sm = std::sin(thm);
+  // F = d(theta, x, y)' / d(theta, x, y).
+  Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+  F(1, 0) = -ds * sm;
+  F(2, 0) = ds * cm;
+  // G = d(theta, x, y)' / d(left, right, wheel base).
+  const double dth_dl = -1 / b, dth_dr = 1 / b, dth_db = -(dr - dl) / (b * b);
+  Eigen::Matrix3d G;
+  G(0, 0) = dth_dl;
+  G(0, 1) = dth_dr;
+  G(0, 2) = dth_db;
+  G(1, 0) = 0.5 * cm - ds * sm * 0.5 * dth_dl;
+  G(1, 1) = 0.5 * cm - ds * sm * 0.5 * dth_dr;
+  G(1, 2) = -ds * sm * 0.5 * dth_db;
+  G(2, 0) = 0.5 * sm + ds * cm * 0.5 * dth_dl;
+  G(2, 1) = 0.5 * sm + ds * cm * 0.5 * dth_dr;
+  G(2, 2) = ds * cm * 0.5 * dth_db;
+  const Eigen::Vector3d q(w.left_var_per_m * std::abs(dl) + w.floor_var,
+                          w.right_var_per_m * std::abs(dr) + w.floor_var,
+                          w.base_var_per_m * std::abs(ds) + w.floor_var);
+  x_(0) = NormalizeAngle(th + dth);
+  x_(1) += ds * cm;
+  x_(2) += ds * sm;
+  const int m = n_ - 3;
+  P_.topLeftCorner<3, 3>() = F * P_.topLeftCorner<3, 3>() * F.transpose() +
+                             G * q.asDiagonal() * G.transpose();
+  if (m > 0) {
+    P_.block(0, 3, 3, m) = F * P_.block(0, 3, 3, m);
+    P_.block(3, 0, m, 3) = P_.block(0, 3, 3, m).transpose();
+  }
+  P_.topLeftCorner<3, 3>() = 0.5 * (P_.topLeftCorner<3, 3>() + P_.topLeftCorner<3, 3>().transpose()).eval();
+
+  // Odometry frame pose and the step covariance since the last node, for the graph.
+  const Pose2 step{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
+  Eigen::Matrix3d Gl;  // d(step x, y, theta) / d(left, right, base)
+  {
+    const double c = std::cos(0.5 * dth), s = std::sin(0.5 * dth);
+    for (int k = 0; k < 3; ++k) {
+      const double dds = k < 2 ? 0.5 : 0.0;
+      const double ddth = k == 0 ? dth_dl : k == 1 ? dth_dr : dth_db;
+      Gl(0, k) = dds * c - ds * s * 0.5 * ddth;
+      Gl(1, k) = dds * s + ds * c * 0.5 * ddth;
+      Gl(2, k) = ddth;
+    }
+  }
+  const Pose2 rel = X_OB_last_node_.Between(X_OB_);
+  const double c = std::cos(rel.theta), s = std::sin(rel.theta);
+  Eigen::Matrix3d J1 = Eigen::Matrix3d::Identity();
+  J1(0, 2) = -s * step.x - c * step.y;
+  J1(1, 2) = c * step.x - s * step.y;
+  Eigen::Matrix3d J2;
+  J2 << c, -s, 0, s, c, 0, 0, 0, 1;
+  odom_cov_since_node_ = J1 * odom_cov_since_node_ * J1.transpose() +
+                         J2 * Gl * q.asDiagonal() * Gl.transpose() * J2.transpose();
+  X_OB_ = X_OB_ * step;
+  travel_since_update_ += std::abs(ds);
+  turn_since_update_ += std::abs(dth);
+}
+
+bool EkfSlam::Update(int ref, const Pose2& z, const Eigen::Matrix3d& R, double gate) {
+  if (ref < 0 || ref >= landmarks() || !z.IsFinite() || !FiniteSymmetricPsd3(R)) return false;
+  const int k = 3 + 3 * ref;
+  const double th = x_(0), c = std::cos(th), s = std::sin(th);
+  const double dx = x_(k) - x_(1), dy = x_(k + 1) - x_(2);
+  const Eigen::Vector3d h(dx * c + dy * s, -dx * s + dy * c, x_(k + 2) - th);
+  // H = [Hv (theta, x, y) | HL (x_L, y_L, phi_L)].
+  Eigen::Matrix3d Hv, HL;
+  Hv << -dx * s + dy * c, -c, -s,  //
+      -dx * c - dy * s, s, -c,      //
+      -1, 0, 0;
+  HL << c, s, 0,  //
+      -s, c, 0,   //
+      0, 0, 1;
+  Eigen::Vector3d nu(z.x - h(0), z.y - h(1), NormalizeAngle(z.theta - h(2)));
+  const int n = n_;
+  // M = P H^T (n x 3), from six columns of P.
+  Eigen::MatrixXd M = P_.block(0, 0, n, 3) * Hv.transpose() + P_.block(0, k, n, 3) * HL.transpose();
+  Eigen::Matrix3d S = Hv * M.topRows<3>() + HL * M.middleRows<3>(k) + R;
+  S = 0.5 * (S + S.transpose()).eval();
+  Eigen::LLT<Eigen::Matrix3d> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  const double d2 = nu.dot(llt.solve(nu));
+  if (!std::isfinite(d2) || d2 > gate) return false;
+  const Eigen::MatrixXd K = llt.solve(M.transpose()).transpose();  // n x 3
+  const Eigen::MatrixXd KS = K * S;
+  const Eigen::VectorXd dxs = K * nu;
+  if (!dxs.allFinite() || !K.allFinite()) return false;
+  x_.head(n) += dxs;
+  x_(0) = NormalizeAngle(x_(0));
+  // Joseph form P - K M^T - M K^T + K S K^T, lower triangle mirrored.
+  for (int j = 0; j < n; ++j) {
+    const Eigen::Vector3d kj = K.row(j).transpose(), mj = M.row(j).transpose();
+    for (int i = j; i < n; ++i) {
+      const double v = P_(i, j) - K.row(i).dot(mj) - M.row(i).dot(kj) + KS.row(i).dot(kj);
+      P_(i, j) = v;
+      P_(j, i) = v;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (P_(i, i) < 1e-12) P_(i, i) = 1e-12;  // guard round-off
+  }
+  for (int i = 0; i < landmarks(); ++i) x_(3 + 3 * i + 2) = NormalizeAngle(x_(3 + 3 * i + 2));
+  return true;
+}
+
+int EkfSlam::AppendLandmark(const Pose2& z, const Eigen::Matrix3d& R, ReferenceScan scan) {
+  const int i = landmarks();
+  const int k = n_;
+  Reserve(n_ + 3);
+  const double th = x_(0), c = std::cos(th), s = std::sin(th);
+  // L = X_v (+) z; D_L = dL / d(theta, x, y), Dz = dL / dz.
+  Eigen::Matrix3d D, Dz;
+  D << -s * z.x - c * z.y, 1, 0,  //
+      c * z.x - s * z.y, 0, 1,    //
+      1, 0, 0;
+  Dz << c, -s, 0, s, c, 0, 0, 0, 1;
+  x_(k) = x_(1) + c * z.x - s * z.y;
+  x_(k + 1) = x_(2) + s * z.x + c * z.y;
+  x_(k + 2) = NormalizeAngle(th + z.theta);
+  // Eq. (15): cross terms D_L P_xv*, Eq. (17): the new block.
+  P_.block(k, 0, 3, n_) = D * P_.block(0, 0, 3, n_);
+  P_.block(0, k, n_, 3) = P_.block(k, 0, 3, n_).transpose();
+  P_.block<3, 3>(k, k) = D * P_.topLeftCorner<3, 3>() * D.transpose() + Dz * R * Dz.transpose();
+  P_.block<3, 3>(k, k) = 0.5 * (P_.block<3, 3>(k, k) + P_.block<3, 3>(k, k).transpose()).eval();
+  n_ += 3;
+  scan.index = i;
+  refs_.push_back(std::move(scan));
+  return i;
+}
+
+void EkfSlam::AddLoopClosureCandidate(int reference, std::optional<double> heading) {
+  pending_loops_.emplace_back(reference, heading);
+}
+
+bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
+                         std::string* why) {
+  ++stats_.matches_tried;
+  const PsmMatch m = psm_.Match(refs_[r].scan, scan, guess_RB);
+  if (!m.ok()) {
+    ++stats_.match_failures[PsmOutcomeName(m.outcome)];
+    if (why) *why = m.why;
+    return false;
+  }
+  // z = pose of the reference in the robot frame = X_RB^-1.
+  const Pose2 z = m.X_RC.Inverse();
+  const Eigen::Matrix3d J = InverseJacobian(m.X_RC);
+  const Eigen::Matrix3d R = J * m.covariance * J.transpose();
+  if (!Update(r, z, R, gate)) {
+    ++stats_.matches_gated;
+    if (why) *why = "innovation failed the chi-square gate";
+    return false;
+  }
+  ++stats_.matches_ok;
+  observations_.push_back({static_cast<int>(nodes_.size()), r, m.X_RC, m.covariance});
+  return true;
+}
+
+void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
+  ++stats_.scans;
+  const int node = static_cast<int>(nodes_.size());
+  // Caller-supplied loop closures first (they may move the robot a lot).
+  for (const auto& [r, heading] : pending_loops_) {
+    LoopClosureAttempt a{r, node, false, ""};
+    if (r < 0 || r >= landmarks()) {
+      a.why = "no reference " + std::to_string(r);
+    } else {
+      Pose2 guess = landmark_pose(r).Between(robot_pose());
+      if (heading) guess.theta = NormalizeAngle(*heading);
+      a.accepted = TryObserve(r, scan, guess, options_.loop_gate_chi2, &a.why);
+    }
+    loops_.push_back(a);
+  }
+  pending_loops_.clear();
+
+  const Pose2 X_MB = robot_pose();
+  const bool update_now = landmarks() == 0 || options_.update_min_travel_m <= 0 ||
+                          travel_since_update_ >= options_.update_min_travel_m ||
+                          turn_since_update_ >= options_.update_min_rotation_rad;
+  double nearest_matched = std::numeric_limits<double>::infinity();
+  double nearest_turn = 0;
+  if (update_now && landmarks() > 0) {
+    // Nearby references by predicted distance; the newest always first.
+    std::vector<std::pair<double, int>> cand;
+    for (int i = 0; i < landmarks(); ++i) {
+      const double d = TranslationDistance(landmark_pose(i), X_MB);
+      if (d <= options_.reobserve_radius_m || i == landmarks() - 1) cand.emplace_back(d, i);
+    }
+    std::sort(cand.begin(), cand.end());
+    const int newest = landmarks() - 1;
+    std::stable_partition(cand.begin(), cand.end(), [&](auto& p) { return p.second == newest; });
+    int tried = 0;
+    for (const auto& [d, i] : cand) {
+      if (tried >= options_.max_matches_per_scan) break;
+      ++tried;
+      const Pose2 guess = landmark_pose(i).Between(robot_pose());
+      if (TryObserve(i, scan, guess, options_.gate_chi2, nullptr)) {
+        const Pose2 rel = landmark_pose(i).Between(robot_pose());
+        const double dist = std::hypot(rel.x, rel.y);
+        if (dist < nearest_matched) {
+          nearest_matched = dist;
+          nearest_turn = std::abs(rel.theta);
+        }
+      }
+    }
+    travel_since_update_ = 0;
+    turn_since_update_ = 0;
+  }
+  // A new reference scan when far (or turned) from every matched one; when
+  // nothing matched, when far (or turned) from the newest.
+  bool create = landmarks() == 0;
+  if (!create && update_now) {
+    if (std::isfinite(nearest_matched)) {
+      create = nearest_matched >= options_.reference_spacing_m ||
+               nearest_turn >= options_.reference_rotation_rad;
+    } else {
+      const Pose2 rel = landmark_pose(landmarks() - 1).Between(robot_pose());
+      create = std::hypot(rel.x, rel.y) >= options_.reference_spacing_m ||
+               std::abs(rel.theta) >= options_.reference_rotation_rad;
+    }
+  }
+  if (create) {
+    ReferenceScan ref;
+    ref.stamp = stamp;
+    ref.node = node;
+    ref.scan = scan;
+    AppendLandmark(Pose2::Identity(), Eigen::Matrix3d::Identity() * 1e-10, std::move(ref));
+  }
+  ScanNode sn;
+  sn.stamp = stamp;
+  sn.X_MB = robot_pose();
+  sn.X_OB = X_OB_;
+  sn.odom_cov = odom_cov_since_node_;
+  if (options_.keep_scans) sn.scan = scan;
+  nodes_.push_back(std::move(sn));
+  X_OB_last_node_ = X_OB_;
+  odom_cov_since_node_.setZero();
+}
+
+void EkfSlam::AddScan(std::string_view id, const LaserScan& scan) {
+  const auto& ls = options_.lasers;
+  if (std::find(ls.begin(), ls.end(), id) == ls.end()) {
+    ++stats_.scans_ignored;
+    return;
+  }
+  if (std::find(seen_lasers_.begin(), seen_lasers_.end(), id) == seen_lasers_.end()) {
+    seen_lasers_.emplace_back(id);
+  }
+  // Decide single or combined from the first few scans.
+  if (mode_ == 0) {
+    if (seen_lasers_.size() == 2 || ls.size() == 1) {
+      mode_ = static_cast<int>(ls.size() == 1 ? 1 : 2);
+    } else if (++scans_before_mode_ >= 4) {
+      mode_ = 1;
+    } else {
+      pending_scans_[std::string(id)] = scan;
+      return;
+    }
+  }
+  if (mode_ == 1) {
+    if (id != seen_lasers_.front()) {
+      ++stats_.scans_ignored;
+      return;
+    }
+    auto p = PrepareScan(scan, options_.prep);
+    if (!p.ok()) {
+      ++stats_.scans_ignored;
+      return;
+    }
+    ProcessScan(scan.stamp, *p);
+    return;
+  }
+  pending_scans_[std::string(id)] = scan;
+  if (pending_scans_.size() < 2) return;
+  const LaserScan& a = pending_scans_.begin()->second;
+  const LaserScan& b = std::next(pending_scans_.begin())->second;
+  if (std::abs((a.stamp - b.stamp).seconds()) > options_.pair_max_dt_s) {
+    // Too far apart: keep only the newest.
+    const std::string keep(id);
+    LaserScan newest = pending_scans_[keep];
+    pending_scans_.clear();
+    pending_scans_[keep] = std::move(newest);
+    ++stats_.scans_ignored;
+    return;
+  }
+  auto c = CombineScans({&a, &b}, options_.prep);
+  const Time stamp = std::max(a.stamp, b.stamp);
+  pending_scans_.clear();
+  if (!c.ok()) {
+    ++stats_.scans_ignored;
+    return;
+  }
+  ProcessScan(stamp, *c);
+}
+
+}  // namespace omnimerge::nav

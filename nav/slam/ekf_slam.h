@@ -1,0 +1,210 @@
+// EKF SLAM over reference scans (Tungadi et al., seed 000, Section III-A).
+//
+// State (Eq. 1) X = [theta_v, x_v, y_v, L_1, ..., L_n] with L_i = (x_Li, y_Li,
+// phi_Li) the map-frame pose of reference scan i: the base pose where the scan
+// was taken. A new reference scan is added about every `reference_spacing_m`
+// of travel away from every reference matched at that step.
+//
+// Prediction: wheel odometry (left/right wheel distances per step) with the
+// error model of seed 000's [15], read as additive white noise on the left and
+// right wheel distances and on the wheel separation, each with a variance
+// proportional to the distance of that step (so the variance of a path does
+// not depend on how often odometry arrives).
+//
+// Observation (Eq. 2): the pose of reference frame L_i in the robot frame,
+// measured by PSM (current scan against the stored reference scan, the
+// state's prediction as the initial guess) and its covariance from the
+// matcher. Updates are gated by the Mahalanobis distance of the innovation and
+// use the Joseph form, evaluated in O(N^2) for the sparse H
+// (P' = P - K M^T - M K^T + K S K^T, M = P H^T, which is (I-KH) P (I-KH)^T +
+// K R K^T expanded), written symmetrically.
+//
+// Appending landmarks (Eqs. 14-17): AppendLandmark() adds a reference pose
+// given as a measurement H relative to the robot with covariance R, with the
+// cross-covariances D_L P_xv* of Eq. (15); new reference scans use it with
+// H = identity. Map merging (a later issue) appends another map's reference
+// scans through the same call.
+//
+// Loop closure: the caller (place recognition) proposes "the robot is near
+// reference i, heading about h"; the next scan is matched against reference i
+// from that guess, and only a match PSM accepts updates the filter
+// (`loop_closures()` reports each attempt).
+//
+// EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
+// and hardware. Scans of the configured lasers are combined into one
+// 360-degree scan when two are configured and both arrive.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nav/scan/psm.h"
+#include "robot/sensor_sink.h"
+
+namespace omnimerge::nav {
+
+struct WheelNoise {
+  double wheel_base_m = 0.33;        // m, nominal wheel separation
+  double left_var_per_m = 1e-4;      // m^2 per m of left wheel travel
+  double right_var_per_m = 1e-4;     // m^2 per m of right wheel travel
+  double base_var_per_m = 4e-5;      // m^2 of wheel separation per m of travel
+  double floor_var = 1e-10;          // m^2, added to each per step
+
+  Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("wheel_base", wheel_base_m, "m");
+    v("left_var_per_m", left_var_per_m, "m^2/m");
+    v("right_var_per_m", right_var_per_m, "m^2/m");
+    v("base_var_per_m", base_var_per_m, "m^2/m");
+  }
+};
+
+struct EkfSlamOptions {
+  std::vector<std::string> lasers = {"laser_front", "laser_rear"};  // used sensors; two = combined
+  double pair_max_dt_s = 0.06;         // s, front/rear scans further apart are not combined
+  WheelNoise odometry;
+  ScanPrepOptions prep;
+  PsmOptions psm;
+  double reference_spacing_m = 0.7;    // m, new reference scan this far from matched ones
+  double reference_rotation_rad = 0.9; // rad, ... or turned this much
+  double reobserve_radius_m = 2.0;     // m, references this close are re-observed
+  int max_matches_per_scan = 2;        // references matched per scan
+  // Re-observing the same reference from almost the same pose gives errors
+  // that are strongly correlated (same reference noise, same geometry); fusing
+  // them as independent makes the filter overconfident. So a scan updates the
+  // filter only after this much travel or turn since the last update.
+  double update_min_travel_m = 0.25;   // m (0 = every scan)
+  double update_min_rotation_rad = 0.25;  // rad
+  double gate_chi2 = 16.27;            // innovation gate, chi-square 3 dof (99.9 %)
+  double loop_gate_chi2 = 1e9;         // gate for caller-supplied loop closures (PSM validates)
+  bool keep_scans = false;             // keep every processed scan (for the pose-graph back end)
+
+  Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("lasers", lasers, "sensor ids");
+    v("pair_max_dt", pair_max_dt_s, "s");
+    v("odometry", odometry, "wheel error model");
+    v("prep", prep, "scan preprocessing");
+    v("psm", psm, "polar scan matching");
+    v("reference_spacing", reference_spacing_m, "m");
+    v("reference_rotation", reference_rotation_rad, "rad");
+    v("reobserve_radius", reobserve_radius_m, "m");
+    v("max_matches_per_scan", max_matches_per_scan, "references");
+    v("update_min_travel", update_min_travel_m, "m");
+    v("update_min_rotation", update_min_rotation_rad, "rad");
+    v("gate_chi2", gate_chi2, "chi-square");
+    v("loop_gate_chi2", loop_gate_chi2, "chi-square");
+    v("keep_scans", keep_scans, "bool");
+  }
+};
+
+struct ReferenceScan {
+  int index = 0;       // landmark index i (state rows 3 + 3i .. 5 + 3i)
+  Time stamp;
+  int node = -1;       // processed-scan index it was taken at (-1 when appended)
+  PolarScan scan;      // polar origin in the reference base frame
+};
+
+// One processed scan: the trajectory and, for the graph back end, the evidence.
+struct ScanNode {
+  Time stamp;
+  Pose2 X_MB;          // m, rad; filtered base pose after this scan's updates
+  Pose2 X_OB;          // odometry pose at the scan (integrated from wheel distances)
+  Eigen::Matrix3d odom_cov = Eigen::Matrix3d::Zero();  // of (x, y, theta) of the step from the previous node, in its frame
+  std::optional<PolarScan> scan;  // only with keep_scans
+};
+
+struct ScanObservation {  // an accepted PSM match of node against reference
+  int node = 0;
+  int reference = 0;
+  Pose2 X_RB;          // base at the node in the reference frame
+  Eigen::Matrix3d covariance;  // of (x, y, theta) of X_RB
+};
+
+struct LoopClosureAttempt {
+  int reference = 0;
+  int node = 0;        // scan it was tried with
+  bool accepted = false;
+  std::string why;     // PSM or gate reason when rejected
+};
+
+struct EkfSlamStats {
+  int64_t scans = 0, scans_ignored = 0, odometry = 0;
+  int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
+  std::map<std::string, int64_t> match_failures;  // outcome name -> count
+};
+
+class EkfSlam : public SensorSink {
+ public:
+  // Errors: invalid options.
+  static Result<EkfSlam> Create(const EkfSlamOptions& options);
+
+  void AddScan(std::string_view sensor_id, const LaserScan& scan) override;
+  void AddImage(std::string_view, const OmniImage&) override {}
+  void AddOdometry(const Odometry& odometry) override;
+
+  // Prediction with wheel distances (m); exposed for tests and simulation.
+  void Predict(double left_m, double right_m);
+  // Processes one prepared scan (what AddScan does after combining).
+  void ProcessScan(Time stamp, const PolarScan& scan);
+  // Eq. (2) update with a measured pose z_BR of reference i in the robot
+  // frame and its covariance R. Returns false (filter unchanged) when the
+  // innovation fails the gate or the numbers are not finite.
+  bool Update(int reference, const Pose2& z_BR, const Eigen::Matrix3d& R, double gate_chi2);
+  // Eqs. (14)-(17): appends a reference pose measured as z_BR (pose of the new
+  // reference in the robot frame) with covariance R; returns its index.
+  int AppendLandmark(const Pose2& z_BR, const Eigen::Matrix3d& R, ReferenceScan scan);
+  // Place recognition's candidate: tried with the next scan.
+  void AddLoopClosureCandidate(int reference, std::optional<double> heading_rad = std::nullopt);
+
+  Pose2 robot_pose() const;                    // X_MB
+  Eigen::Matrix3d robot_covariance() const;    // of (theta, x, y), state order
+  Pose2 landmark_pose(int i) const;            // X_MR_i
+  int landmarks() const { return static_cast<int>(refs_.size()); }
+  int state_size() const { return n_; }
+  Eigen::MatrixXd covariance() const { return P_.topLeftCorner(n_, n_); }
+  Eigen::VectorXd state() const { return x_.head(n_); }
+  const std::vector<ReferenceScan>& references() const { return refs_; }
+  const std::vector<ScanNode>& nodes() const { return nodes_; }
+  const std::vector<ScanObservation>& observations() const { return observations_; }
+  const std::vector<LoopClosureAttempt>& loop_closures() const { return loops_; }
+  const EkfSlamStats& stats() const { return stats_; }
+  const EkfSlamOptions& options() const { return options_; }
+
+ private:
+  explicit EkfSlam(const EkfSlamOptions& options);
+  void Reserve(int n);
+  bool TryObserve(int reference, const PolarScan& scan, const Pose2& guess_RB, double gate,
+                  std::string* why);
+
+  EkfSlamOptions options_;
+  PolarScanMatcher psm_;
+  Eigen::VectorXd x_;
+  Eigen::MatrixXd P_;  // capacity-sized; the top-left n_ x n_ block is live
+  int n_ = 3;
+  std::vector<ReferenceScan> refs_;
+  std::vector<ScanNode> nodes_;
+  std::vector<ScanObservation> observations_;
+  std::vector<LoopClosureAttempt> loops_;
+  std::vector<std::pair<int, std::optional<double>>> pending_loops_;
+  EkfSlamStats stats_;
+  // Odometry bookkeeping.
+  Pose2 X_OB_;
+  Pose2 X_OB_last_node_;
+  Eigen::Matrix3d odom_cov_since_node_ = Eigen::Matrix3d::Zero();  // (x, y, theta), frame of last node
+  Pose2 pose_at_last_update_;
+  double travel_since_update_ = 0;   // m
+  double turn_since_update_ = 0;     // rad
+  // Pairing of front/rear scans.
+  std::map<std::string, LaserScan, std::less<>> pending_scans_;
+  std::vector<std::string> seen_lasers_;
+  int mode_ = 0;  // 0 undecided, 1 single laser, 2 combined
+  int scans_before_mode_ = 0;
+};
+
+}  // namespace omnimerge::nav

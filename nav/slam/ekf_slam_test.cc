@@ -1,0 +1,225 @@
+#include "nav/slam/ekf_slam.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "nav/scan/testing/polygon_room.h"
+
+namespace omnimerge::nav {
+namespace {
+
+using testing::PolygonRoom;
+
+PolygonRoom LoopRoom() {
+  PolygonRoom room;
+  room.AddPolyline({{-4, -3}, {4, -3}, {4, 3}, {1, 3}, {1, 3.6}, {-1, 3.6}, {-1, 3}, {-4, 3}},
+                   true);
+  room.AddBox(0, 0, 1.2, 0.8);  // the loop goes around this block
+  room.AddBox(-3.2, -2.3, 0.3, 0.3, 0.4);
+  room.AddBox(3.1, 2.2, 0.25, 0.4, 0.2);
+  room.AddBox(2.9, -2.2, 0.2, 0.2);
+  return room;
+}
+
+struct Drive {
+  std::vector<Pose2> truth;   // X_WB at each scan
+  Pose2 start;                // X_WB where the filter started (its map frame)
+  double odom_only_final_error = 0;
+};
+
+// Drives a rectangle loop around the central block `laps` times; scans at
+// every 5 cm / small turn step, odometry noise drawn from the filter's own
+// wheel model (left/right distance and wheel separation).
+Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, bool combined) {
+  std::mt19937 rng(seed);
+  const WheelNoise& wn = slam.options().odometry;
+  std::normal_distribution<double> N(0, 1);
+  Drive d;
+  Pose2 truth{-2.2, -1.7, 0};
+  Pose2 odo = truth;
+  d.start = truth;
+  const double b = wn.wheel_base_m;
+  int64_t t_ns = 0;
+  auto step = [&](double ds, double dth) {
+    truth = truth * Pose2{ds * std::cos(dth / 2), ds * std::sin(dth / 2), dth};
+    // Encoders see the wheel travel of the true (noisy) wheel separation,
+    // plus noise on each wheel: the filter's error model.
+    const double nb = b + N(rng) * std::sqrt(wn.base_var_per_m * std::abs(ds) + 1e-12);
+    double dl = ds - dth * nb / 2, dr = ds + dth * nb / 2;
+    dl += N(rng) * std::sqrt(wn.left_var_per_m * std::abs(dl));
+    dr += N(rng) * std::sqrt(wn.right_var_per_m * std::abs(dr));
+    const double mds = (dl + dr) / 2, mdth = (dr - dl) / b;
+    odo = odo * Pose2{mds * std::cos(mdth / 2), mds * std::sin(mdth / 2), mdth};
+    Odometry o;
+    t_ns += 100'000'000;
+    o.stamp = Time::FromNanoseconds(t_ns);
+    o.left_m = dl;
+    o.right_m = dr;
+    o.X_OB = odo;
+    slam.AddOdometry(o);
+    LaserScan f = testing::CastScan(room, truth, testing::UrgFront(), rng);
+    f.stamp = o.stamp;
+    slam.AddScan("laser_front", f);
+    if (combined) {
+      LaserScan r = testing::CastScan(room, truth, testing::UrgRear(), rng);
+      r.stamp = o.stamp;
+      slam.AddScan("laser_rear", r);
+    }
+    d.truth.push_back(truth);
+  };
+  const double legs[2] = {4.4, 3.4};
+  for (int lap = 0; lap < laps; ++lap) {
+    for (int leg = 0; leg < 4; ++leg) {
+      const double len = legs[leg % 2];
+      for (double s = 0; s < len - 1e-9; s += 0.05) step(0.05, 0);
+      for (int k = 0; k < 18; ++k) step(0, std::numbers::pi / 2 / 18);
+    }
+  }
+  d.odom_only_final_error = TranslationDistance(odo, truth);
+  return d;
+}
+
+EkfSlamOptions TestOptions(bool combined) {
+  EkfSlamOptions o;
+  if (!combined) o.lasers = {"laser_front"};
+  o.prep.max_range_m = 4.0;
+  return o;
+}
+
+void CheckLoop(bool combined) {
+  auto slam = EkfSlam::Create(TestOptions(combined));
+  ASSERT_TRUE(slam.ok());
+  const Drive d = RunLoop(*slam, LoopRoom(), 2, 42, combined);
+  ASSERT_EQ(slam->nodes().size(), d.truth.size());
+  // The map frame is where the filter started: compare in that frame.
+  const Pose2 X_WM = d.start;
+  double worst = 0;
+  int nees_ok = 0;
+  for (size_t k = 0; k < d.truth.size(); ++k) {
+    const Pose2 truth_M = X_WM.Between(d.truth[k]);
+    worst = std::max(worst, TranslationDistance(slam->nodes()[k].X_MB, truth_M));
+  }
+  // Final robot pose against its own covariance (state order theta, x, y).
+  const Pose2 truth_M = X_WM.Between(d.truth.back());
+  const Pose2 est = slam->robot_pose();
+  const Eigen::Vector3d e(NormalizeAngle(est.theta - truth_M.theta), est.x - truth_M.x,
+                          est.y - truth_M.y);
+  const double nees = e.dot(slam->robot_covariance().inverse() * e);
+  nees_ok = nees < 16.27;  // chi2(3) 99.9 %
+  // About one reference per 0.7 m on the first lap (15.6 m lap plus turns),
+  // then re-observation instead of new ones on the second.
+  EXPECT_GE(slam->landmarks(), 12);
+  EXPECT_LE(slam->landmarks(), 45);
+  // Updates come every 0.25 m or 0.25 rad: 31 m and 12.6 rad of driving give
+  // about 175 update steps, each matching up to two references.
+  EXPECT_GT(slam->stats().matches_ok, 150);
+  EXPECT_LT(worst, 0.08) << "odometry alone ends " << d.odom_only_final_error << " m off";
+  EXPECT_LT(TranslationDistance(est, truth_M), d.odom_only_final_error);
+  EXPECT_TRUE(nees_ok) << "NEES " << nees << " error " << e.transpose() << " sigma "
+                       << slam->robot_covariance().diagonal().cwiseSqrt().transpose();
+  // Numerical health: symmetric, finite, positive diagonal.
+  const Eigen::MatrixXd P = slam->covariance();
+  EXPECT_TRUE(P.allFinite());
+  EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(P.diagonal().minCoeff(), 0);
+}
+
+TEST(EkfSlam, TwoLapsAroundABlockWithOneLaser) { CheckLoop(false); }
+TEST(EkfSlam, TwoLapsAroundABlockWithFrontAndRearCombined) { CheckLoop(true); }
+
+TEST(EkfSlam, PredictionFollowsTheWheelModel) {
+  auto slam = EkfSlam::Create(TestOptions(false));
+  ASSERT_TRUE(slam.ok());
+  const double b = slam->options().odometry.wheel_base_m;
+  // Quarter circle of radius 1 m in 100 steps.
+  const double dth = std::numbers::pi / 2 / 100;
+  for (int k = 0; k < 100; ++k) slam->Predict(dth * (1 - b / 2), dth * (1 + b / 2));
+  const Pose2 p = slam->robot_pose();
+  EXPECT_NEAR(p.x, 1.0, 1e-4);
+  EXPECT_NEAR(p.y, 1.0, 1e-4);
+  EXPECT_NEAR(p.theta, std::numbers::pi / 2, 1e-9);
+  // Variance grows with distance and is symmetric positive definite.
+  const Eigen::Matrix3d P = slam->robot_covariance();
+  EXPECT_GT(P(0, 0), 0);
+  EXPECT_TRUE(Eigen::LLT<Eigen::Matrix3d>(P).info() == Eigen::Success);
+  // Heading variance of a straight run: (var_l + var_r) d / b^2 plus the
+  // base-noise term (zero when going straight).
+  auto s2 = EkfSlam::Create(TestOptions(false));
+  for (int k = 0; k < 100; ++k) s2->Predict(0.01, 0.01);
+  const WheelNoise& w = s2->options().odometry;
+  const double expect = (w.left_var_per_m + w.right_var_per_m) * 1.0 / (b * b);
+  EXPECT_NEAR(s2->robot_covariance()(0, 0), expect, 1e-3 * expect + 1e-8);
+}
+
+TEST(EkfSlam, UpdateAndAppendFollowEquations2And15To17) {
+  auto slam = EkfSlam::Create(TestOptions(false));
+  ASSERT_TRUE(slam.ok());
+  for (int k = 0; k < 50; ++k) slam->Predict(0.02, 0.021);
+  const Pose2 X_MB = slam->robot_pose();
+  const Eigen::Matrix3d Pvv = slam->robot_covariance();
+  const Pose2 z{1.0, 0.5, 0.3};
+  const Eigen::Matrix3d R = Eigen::Vector3d(0.01, 0.02, 0.003).asDiagonal();
+  const int i = slam->AppendLandmark(z, R, ReferenceScan{});
+  EXPECT_EQ(i, 0);
+  EXPECT_EQ(slam->state_size(), 6);
+  const Pose2 L = slam->landmark_pose(0);
+  const Pose2 expect = X_MB * z;
+  EXPECT_NEAR(L.x, expect.x, 1e-12);
+  EXPECT_NEAR(L.y, expect.y, 1e-12);
+  EXPECT_NEAR(L.theta, expect.theta, 1e-12);
+  // The new landmark's variance is at least R (rotated) plus the robot's.
+  const Eigen::MatrixXd P = slam->covariance();
+  EXPECT_GT(P(3, 3) + P(4, 4), Pvv(1, 1) + Pvv(2, 2));
+  // Re-observing exactly the predicted z leaves the state unchanged and
+  // shrinks the covariance.
+  const double before = P.trace();
+  ASSERT_TRUE(slam->Update(0, z, R, 16.27));
+  EXPECT_NEAR(TranslationDistance(slam->robot_pose(), X_MB), 0, 1e-9);
+  EXPECT_LT(slam->covariance().trace(), before);
+  // A wildly wrong measurement fails the gate and changes nothing.
+  const Eigen::MatrixXd P1 = slam->covariance();
+  EXPECT_FALSE(slam->Update(0, Pose2{5, 5, 2}, R, 16.27));
+  EXPECT_EQ((slam->covariance() - P1).cwiseAbs().maxCoeff(), 0);
+  // Bad numbers are refused, never fused.
+  EXPECT_FALSE(slam->Update(0, Pose2{std::nan(""), 0, 0}, R, 16.27));
+  EXPECT_FALSE(slam->Update(0, z, Eigen::Matrix3d::Zero() * std::nan(""), 16.27));
+  EXPECT_FALSE(slam->Update(7, z, R, 16.27));
+  Odometry bad;
+  bad.left_m = std::nan("");
+  slam->AddOdometry(bad);
+  EXPECT_TRUE(slam->state().allFinite());
+}
+
+TEST(EkfSlam, CallerSuppliedLoopClosureIsValidatedByPsm) {
+  const PolygonRoom room = LoopRoom();
+  auto slam = EkfSlam::Create(TestOptions(true));
+  ASSERT_TRUE(slam.ok());
+  RunLoop(*slam, room, 1, 7, true);
+  ASSERT_GT(slam->landmarks(), 3);
+  // Kidnap: odometry jumps 0.6 m and 25 degrees with no wheel motion; only a
+  // loop closure with a heading hint can recover it.
+  const Pose2 before = slam->robot_pose();
+  std::mt19937 rng(1);
+  // Ask for reference 0 (the start, which the loop ended next to).
+  slam->AddLoopClosureCandidate(0, std::nullopt);
+  slam->AddLoopClosureCandidate(1000, std::nullopt);  // no such reference: an answer, no crash
+  LaserScan f = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgFront(), rng);
+  LaserScan r = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgRear(), rng);
+  f.stamp = r.stamp = Time::FromSeconds(1e4);
+  slam->AddScan("laser_front", f);
+  slam->AddScan("laser_rear", r);
+  ASSERT_EQ(slam->loop_closures().size(), 2u);
+  EXPECT_TRUE(slam->loop_closures()[0].accepted) << slam->loop_closures()[0].why;
+  EXPECT_FALSE(slam->loop_closures()[1].accepted);
+  EXPECT_FALSE(slam->loop_closures()[1].why.empty());
+  // Back at the start: the estimate is close to the map origin.
+  EXPECT_LT(TranslationDistance(slam->robot_pose(), Pose2{}), 0.05)
+      << "before " << before.ToString();
+}
+
+}  // namespace
+}  // namespace omnimerge::nav

@@ -1,0 +1,62 @@
+// Trajectories as text, and the relations metric of Kümmerle et al. 2009
+// ("On measuring the accuracy of SLAM algorithms", Autonomous Robots 27(4)).
+//
+// Trajectory file, version 1 (docs/slam.md):
+//   # omnimerge-trajectory 1
+//   # stamp_s x_m y_m theta_rad          (any number of further '#' lines)
+//   <stamp_s> <x_m> <y_m> <theta_rad>     one line per pose, stamps increasing
+// stamp_s is the source clock in seconds (%.6f), X_MB in the map frame.
+//
+// Relations file (as shipped with the benchmark logs): one relation per line,
+//   t1 t2 dx dy dz roll pitch yaw
+// the pose of the robot at t2 in its frame at t1 (m, rad). The metric, read
+// as in the paper's absolute form: for each relation, the estimated relative
+// pose d = X(t1)^-1 X(t2) from the trajectory poses nearest in time, the error
+// e = d*^-1 d against the reference d*, and the mean and standard deviation of
+// |e.t| (m) and |e.theta| (deg) over all relations.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "robot/pose2.h"
+#include "robot/status.h"
+
+namespace omnimerge::nav {
+
+inline constexpr int kTrajectoryVersion = 1;
+
+struct TimedPose {
+  double stamp_s = 0;  // s, source clock
+  Pose2 pose;          // X_MB
+};
+
+std::string FormatTrajectory(const std::vector<TimedPose>& poses);
+// Errors name the file and line: missing or newer version, bad numbers,
+// decreasing stamps.
+Result<std::vector<TimedPose>> ParseTrajectory(const std::string& text, const std::string& source);
+
+struct Relation {
+  double t1 = 0, t2 = 0;  // s
+  Pose2 delta;            // X_{t1 t2}
+};
+// Errors name the file and line.
+Result<std::vector<Relation>> ReadRelations(const std::string& path);
+
+struct RelationsError {
+  int relations = 0;   // evaluated
+  int skipped = 0;     // no trajectory pose within max_dt of t1 or t2
+  double translational_error_mean = 0;  // m
+  double translational_error_std = 0;   // m
+  double rotational_error_mean_deg = 0; // deg
+  double rotational_error_std_deg = 0;  // deg
+  double translational_error_max = 0;   // m
+  double translational_error_sq_mean = 0;  // m^2 (the paper's squared form)
+};
+
+// `poses` sorted by stamp. Errors: no relation could be evaluated.
+Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
+                                         const std::vector<Relation>& relations,
+                                         double max_dt_s = 0.05);
+
+}  // namespace omnimerge::nav
