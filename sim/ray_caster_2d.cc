@@ -31,11 +31,25 @@ bool SegmentTouchesBox(double ax, double ay, double ex, double ey, double x0, do
   return true;
 }
 
-// Ray o + t d against segment a + u e; returns t or +inf.
+// atan2 to within 2.1e-4 rad (polynomial on [0, 1] plus octant
+// folding); the fan's candidate beams carry a one-beam (6e-3 rad) margin.
+inline double FastAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0) return 0;
+  const double a = mn / mx, s = a * a;
+  double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
+  if (ay > ax) r = 1.57079637 - r;
+  if (x < 0) r = 3.14159274 - r;
+  return y < 0 ? -r : r;
+}
+
+// Ray o + t d against segment a + u e; returns t or +inf. With cull, only
+// front faces (solid on the segment's left, ray coming from its right) count.
 inline double Intersect(double ox, double oy, double dx, double dy, double ax, double ay,
-                        double ex, double ey) {
+                        double ex, double ey, bool cull = false) {
   const double denom = dx * ey - dy * ex;
-  if (denom == 0) return std::numeric_limits<double>::infinity();
+  if (denom == 0 || (cull && denom > 0)) return std::numeric_limits<double>::infinity();
   const double wx = ax - ox, wy = ay - oy;
   const double t = (wx * ey - wy * ex) / denom;
   const double u = (wx * dy - wy * dx) / denom;
@@ -58,7 +72,7 @@ FanTable::FanTable(double angle_min_rad, double angle_increment_rad, int beams)
 }
 
 SegmentGrid::SegmentGrid(std::vector<worlds::Segment2> segments, const GridOptions& options)
-    : segments_(std::move(segments)), cell_(options.cell_size_m) {
+    : segments_(std::move(segments)), cell_(options.cell_size_m), cull_(options.cull_back_faces) {
   OM_CHECK(cell_ > 0);
   seg_.reserve(segments_.size());
   double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
@@ -124,7 +138,7 @@ RayHit SegmentGrid::CastRayBruteForce(const Point2& o, double heading, double ma
   RayHit best;
   for (size_t i = 0; i < seg_.size(); ++i) {
     const Seg& s = seg_[i];
-    const double t = Intersect(o.x, o.y, dx, dy, s.ax, s.ay, s.ex, s.ey);
+    const double t = Intersect(o.x, o.y, dx, dy, s.ax, s.ay, s.ex, s.ey, cull_);
     if (t <= max_range && t < best.distance) best = {t, static_cast<int32_t>(i)};
   }
   return best;
@@ -161,7 +175,7 @@ RayHit SegmentGrid::CastRay(const Point2& o, double heading, double max_range) c
     for (uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
       const uint32_t i = cell_items_[k];
       const Seg& s = seg_[i];
-      const double t = Intersect(o.x, o.y, dx, dy, s.ax, s.ay, s.ex, s.ey);
+      const double t = Intersect(o.x, o.y, dx, dy, s.ax, s.ay, s.ex, s.ey, cull_);
       if (t <= max_range && t < best.distance) best = {t, static_cast<int32_t>(i)};
     }
     const double t_exit = std::min(tmx, tmy);
@@ -217,14 +231,16 @@ void SegmentGrid::CastFan(const Pose2& X_WF, const FanTable& fan, double max_ran
     const double wx = g.ax - X_WF.x, wy = g.ay - X_WF.y;
     const double px = c * wx + s * wy, py = -s * wx + c * wy;
     const double ex = c * g.ex + s * g.ey, ey = -s * g.ex + c * g.ey;
+    // Back face: the origin lies on the solid's side (cross(p, e) >= 0).
+    if (cull_ && px * ey - py * ex >= 0) continue;
     // Closest point of the segment to the origin: skip what is out of range.
     const double ee = ex * ex + ey * ey;
     double u = ee > 0 ? -(px * ex + py * ey) / ee : 0;
     u = std::clamp(u, 0.0, 1.0);
     const double cxp = px + u * ex, cyp = py + u * ey;
     if (cxp * cxp + cyp * cyp > r2) continue;
-    double a0 = std::atan2(py, px) - fan.angle_min;
-    double a1 = std::atan2(py + ey, px + ex) - fan.angle_min;
+    double a0 = FastAtan2(py, px) - fan.angle_min;
+    double a1 = FastAtan2(py + ey, px + ex) - fan.angle_min;
     a0 -= kTwoPi * std::floor(a0 / kTwoPi);
     a1 -= kTwoPi * std::floor(a1 / kTwoPi);
     // The segment covers the shorter arc [start, end] (end - start <= pi) of
@@ -244,7 +260,7 @@ void SegmentGrid::CastFan(const Pose2& X_WF, const FanTable& fan, double max_ran
     for (int r = 0; r < nr; ++r) {
       const int k0 = std::max(ranges[r][0], 0), k1 = std::min(ranges[r][1], n - 1);
       for (int k = k0; k <= k1; ++k) {
-        const double t = Intersect(0, 0, fan.cos_k[k], fan.sin_k[k], px, py, ex, ey);
+        const double t = Intersect(0, 0, fan.cos_k[k], fan.sin_k[k], px, py, ex, ey, cull_);
         if (t <= max_range && t < hits[k].distance) hits[k] = {t, static_cast<int32_t>(i)};
       }
     }

@@ -42,6 +42,10 @@ struct FanTable {
 
 struct GridOptions {
   double cell_size_m = 0.5;  // m, edge of one grid cell
+  // Skip segments seen from behind. Valid when every segment is oriented with
+  // the solid on its left (worlds::Segment2's convention) and rays start in
+  // free space: a ray then always meets a front face first.
+  bool cull_back_faces = false;
 };
 
 class SegmentGrid {
@@ -83,6 +87,7 @@ class SegmentGrid {
   std::vector<worlds::Segment2> segments_;
   std::vector<Seg> seg_;
   double cell_ = 0.5, min_x_ = 0, min_y_ = 0;
+  bool cull_ = false;
   int nx_ = 0, ny_ = 0;
   std::vector<uint32_t> cell_start_;  // CSR, nx*ny + 1 entries
   std::vector<uint32_t> cell_items_;

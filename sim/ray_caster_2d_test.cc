@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "sim/rng.h"
+#include "sim/simple_geometry.h"
 
 namespace omnimerge::sim {
 namespace {
@@ -68,6 +69,32 @@ TEST(SegmentGrid, CastFanMatchesBruteForceForUrgAndFullCircleFans) {
     for (int k = 0; k < fan.size(); ++k) {
       const double h = X_WF.theta + fan.angle_min + k * fan.angle_increment;
       ExpectSame(hits[k], grid.CastRayBruteForce({X_WF.x, X_WF.y}, h, r), "CastFan");
+    }
+  }
+}
+
+TEST(SegmentGrid, BackFaceCullingChangesNothingFromFreeSpace) {
+  // Oriented outlines (solid on the left): a room with two boxes inside.
+  const std::vector<Box2> boxes = {{1, 1, 2, 1.5}, {-2, -1, -1.2, 0.3}};
+  const auto segments = BoxRoomGeometry({-4, -3, 5, 3}, 2.5, boxes).slice(0.3);
+  const SegmentGrid plain(segments), culled(segments, {.cull_back_faces = true});
+  const FanTable urg(-2.0862138, 2 * std::numbers::pi / 1024, 682);
+  Rng rng(8);
+  SegmentGrid::Scratch scratch;
+  std::vector<RayHit> hits;
+  int tested = 0;
+  while (tested < 100) {
+    const Pose2 X_WF{rng.Uniform() * 9 - 4, rng.Uniform() * 6 - 3, 6.28 * rng.Uniform() - 3.14};
+    bool inside = false;
+    for (const Box2& b : boxes) inside |= X_WF.x >= b.x0 && X_WF.x <= b.x1 && X_WF.y >= b.y0 && X_WF.y <= b.y1;
+    if (inside) continue;
+    ++tested;
+    culled.CastFan(X_WF, urg, 6.0, &scratch, &hits);
+    for (int k = 0; k < urg.size(); ++k) {
+      const double h = X_WF.theta + urg.angle_min + k * urg.angle_increment;
+      ExpectSame(hits[k], plain.CastRayBruteForce({X_WF.x, X_WF.y}, h, 6.0), "culled fan");
+      ExpectSame(culled.CastRay({X_WF.x, X_WF.y}, h, 6.0), plain.CastRay({X_WF.x, X_WF.y}, h, 6.0),
+                 "culled ray");
     }
   }
 }

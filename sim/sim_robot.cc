@@ -70,7 +70,7 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const SimGeometry& geom
     l.phase_steps = std::llround(phase_steps);
     auto [it, inserted] = grid_of_height.emplace(s.height_m, static_cast<int>(m->grids_.size()));
     if (inserted) {
-      m->grids_.emplace_back(geometry.slice(s.height_m), GridOptions{.cell_size_m = options.grid_cell_m});
+      m->grids_.emplace_back(geometry.slice(s.height_m), GridOptions{.cell_size_m = options.grid_cell_m, .cull_back_faces = options.cull_back_faces});
     }
     l.grid = it->second;
     m->lasers_.push_back(l);
@@ -201,8 +201,8 @@ void SimulatedRobot::CastLaser(int index, bool use_3d, std::vector<BeamTruth>* o
       const worlds::Segment2& g = grid.segments()[hits_[k].segment];
       const double dx = c * fan.cos_k[k] - s * fan.sin_k[k], dy = s * fan.cos_k[k] + c * fan.sin_k[k];
       const double ex = g.b.x - g.a.x, ey = g.b.y - g.a.y;
-      const double len = std::hypot(ex, ey);
-      const double cos_inc = len > 0 ? std::abs(dx * ey - dy * ex) / len : 0;
+      const double len2 = ex * ex + ey * ey;
+      const double cos_inc = len2 > 0 ? std::abs(dx * ey - dy * ex) / std::sqrt(len2) : 0;
       (*out)[k] = {hits_[k].distance, m.Reflectivity(g.material) * cos_inc};
     }
     return;

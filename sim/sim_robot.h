@@ -47,6 +47,7 @@ struct SimOptions {
   DynamicsOptions dynamics;
   std::vector<double> collision_heights_m = {0.05, 0.20};  // m, slices the base collides with
   double grid_cell_m = 0.5;          // m, cell of the 2D ray caster's grid
+  bool cull_back_faces = true;       // 2D rays skip back faces (needs oriented slices, see GridOptions)
   bool lasers = true;                // false: no scans (odometry-only runs)
 
   Status Validate() const;
@@ -60,6 +61,7 @@ struct SimOptions {
     v("dynamics", dynamics, "base dynamics");
     v("collision_heights", collision_heights_m, "m");
     v("grid_cell", grid_cell_m, "m");
+    v("cull_back_faces", cull_back_faces, "bool");
     v("lasers", lasers, "bool");
   }
 };

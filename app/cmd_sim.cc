@@ -1,0 +1,357 @@
+// The simulator's commands:
+//   omnimerge scan --world NAME_OR_FILE --pose X,Y,THETA [--seed N] [--exact] [--json]
+//   omnimerge drive --world W --start X,Y,THETA|NAME (--waypoints "x,y;x,y" | --script F.yaml)
+//                   --out RUN.omlog [--seconds S] [--seed N]
+//   omnimerge bench sim [--seconds S] [--json]
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "app/command.h"
+#include "app/route_driver.h"
+#include "config/yaml_loader.h"
+#include "robot/log_replay.h"
+#include "sim/rng.h"
+#include "sim/sim_robot.h"
+#include "worlds/world_loader.h"
+
+namespace omnimerge::app {
+namespace {
+
+Result<std::vector<double>> ParseNumbers(const std::string& text, char sep, const std::string& what) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, sep)) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used != item.size() || !std::isfinite(v)) throw std::invalid_argument(item);
+      out.push_back(v);
+    } catch (const std::exception&) {
+      return InvalidArgument(what + ": '" + item + "' is not a finite number");
+    }
+  }
+  return out;
+}
+
+// "X,Y,THETA" or the name of one of the world's start poses.
+Result<Pose2> ParsePose(const std::string& text, const worlds::World& world) {
+  if (const worlds::NamedPose* p = world.FindStartPose(text)) return p->X_WB;
+  OM_ASSIGN_OR_RETURN(std::vector<double> v, ParseNumbers(text, ',', "--pose"));
+  if (v.size() != 3) {
+    return InvalidArgument("--pose: expected X,Y,THETA (m, m, rad) or a start pose name of world '" +
+                           world.name + "', got '" + text + "'");
+  }
+  return Pose2{v[0], v[1], NormalizeAngle(v[2])};
+}
+
+nlohmann::json ScanJson(const std::string& id, double height, const LaserScan& s) {
+  nlohmann::json ranges = nlohmann::json::array();
+  for (float r : s.ranges) {
+    if (std::isfinite(r)) ranges.push_back(r);
+    else ranges.push_back(nullptr);
+  }
+  return {{"sensor_id", id},
+          {"stamp_s", s.stamp.seconds()},
+          {"mounting_pose", {s.X_BL.x, s.X_BL.y, s.X_BL.theta}},
+          {"height_m", height},
+          {"angle_min", s.angle_min},
+          {"angle_increment", s.angle_increment},
+          {"range_min", s.range_min},
+          {"range_max", s.range_max},
+          {"ranges", ranges}};
+}
+
+struct ScanArgs {
+  std::string world, pose;
+  uint64_t seed = 0;
+  bool exact = false, json = false;
+};
+
+Status RunScan(const ScanArgs& a) {
+  OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
+  OM_ASSIGN_OR_RETURN(Pose2 pose, ParsePose(a.pose, world));
+  sim::SimOptions o{.seed = a.seed};
+  o.laser.noise = !a.exact;
+  const RobotDescription description;
+  OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, description, o));
+  sim::SimulatedRobot robot(model, pose);
+  nlohmann::json scans = nlohmann::json::array();
+  for (size_t i = 0; i < model->lasers().size(); ++i) {
+    const sim::LaserModel& l = model->lasers()[i];
+    const LaserScan s = robot.SimulateScan(static_cast<int>(i));
+    scans.push_back(ScanJson(l.id, l.height_m, s));
+    if (!a.json) {
+      int returns = 0;
+      for (float r : s.ranges) returns += std::isfinite(r);
+      std::cout << l.id << ": " << s.ranges.size() << " beams, " << returns << " returns, beam "
+                << 340 << " (forward) = " << s.ranges[340] << " m\n";
+    }
+  }
+  if (a.json) {
+    const nlohmann::json j = {{"world", world.name}, {"pose", {pose.x, pose.y, pose.theta}},
+                              {"seed", a.seed}, {"noise", !a.exact}, {"scans", scans}};
+    std::cout << j.dump(2) << "\n";
+  }
+  return Status::Ok();
+}
+
+// A velocity script: a list of {duration, linear, angular} steps.
+struct ScriptStep {
+  double duration_s = 1;     // s
+  double linear_mps = 0;     // m/s
+  double angular_radps = 0;  // rad/s
+  Status Validate() const {
+    return duration_s > 0 ? Status::Ok() : InvalidArgument("script step duration must be > 0 s");
+  }
+  template <typename V>
+  void Fields(V& v) {
+    v("duration", duration_s, "s");
+    v("linear", linear_mps, "m/s");
+    v("angular", angular_radps, "rad/s");
+  }
+};
+struct Script {
+  std::vector<ScriptStep> steps;
+  Status Validate() const { return Status::Ok(); }
+  template <typename V>
+  void Fields(V& v) { v("steps", steps, "list of {duration, linear, angular}"); }
+};
+
+struct DriveArgs {
+  std::string world = "floor", start = "corridor", waypoints, script, out;
+  double seconds = 60;
+  uint64_t seed = 0;
+  bool loop = false;
+};
+
+// Front clearance from the last front scan (+inf before the first).
+struct ClearanceSink : SensorSink {
+  double clearance = LaserScan::kNoReturn;
+  std::string front;
+  void AddScan(std::string_view id, const LaserScan& s) override {
+    if (id == front) clearance = FrontClearance(s, 0.5);
+  }
+  void AddImage(std::string_view, const OmniImage&) override {}
+  void AddOdometry(const Odometry&) override {}
+};
+
+Status RunDrive(const DriveArgs& a) {
+  if (a.waypoints.empty() == a.script.empty()) {
+    return InvalidArgument("drive: give exactly one of --waypoints and --script");
+  }
+  if (!(a.seconds > 0)) return InvalidArgument("--seconds must be > 0");
+  OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
+  OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world));
+  const RobotDescription description;
+  OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, description, {.seed = a.seed}));
+  sim::SimulatedRobot robot(model, start);
+  OM_ASSIGN_OR_RETURN(std::unique_ptr<LogRecorder> rec, LogRecorder::Create(a.out));
+  ClearanceSink clear;
+  clear.front = model->lasers().empty() ? "" : model->lasers()[0].id;
+  TeeSink tee(rec.get(), &clear);
+  std::vector<ScriptStep> steps;
+  std::unique_ptr<RouteDriver> driver;
+  if (!a.script.empty()) {
+    OM_ASSIGN_OR_RETURN(Script s, config::LoadYamlFile<Script>(a.script));
+    steps = s.steps;
+  } else {
+    std::vector<Point2> route;
+    std::stringstream ss(a.waypoints);
+    std::string pt;
+    while (std::getline(ss, pt, ';')) {
+      OM_ASSIGN_OR_RETURN(std::vector<double> v, ParseNumbers(pt, ',', "--waypoints"));
+      if (v.size() != 2) return InvalidArgument("--waypoints: expected \"x,y;x,y;...\", got '" + pt + "'");
+      route.push_back({v[0], v[1]});
+    }
+    driver = std::make_unique<RouteDriver>(route, a.loop, RouteDriverOptions{});
+  }
+  const Duration control = Duration::FromMilliseconds(100);  // 10 Hz control loop
+  const Time end = Time::FromSeconds(a.seconds);
+  double script_t = 0;
+  size_t step_i = 0;
+  int64_t contacts = 0;
+  while (robot.Now() < end) {
+    VelocityCommand c;
+    if (driver) {
+      if (driver->Done()) break;
+      c = driver->Command(robot.ground_truth(), clear.clearance);
+    } else {
+      while (step_i < steps.size() && robot.Now().seconds() >= script_t + steps[step_i].duration_s - 1e-9) {
+        script_t += steps[step_i++].duration_s;
+      }
+      if (step_i >= steps.size()) break;
+      c = {.linear_mps = steps[step_i].linear_mps, .angular_radps = steps[step_i].angular_radps};
+    }
+    c.stamp = robot.Now();
+    rec->AddCommand(c);
+    OM_RETURN_IF_ERROR(robot.base().Send(c));
+    OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + control, tee));
+    contacts += robot.state().base.in_contact;
+  }
+  OM_RETURN_IF_ERROR(robot.base().Stop());
+  OM_RETURN_IF_ERROR(rec->Close());
+  const Pose2 t = robot.ground_truth(), o = robot.state().odometry.X_OB;
+  const nlohmann::json j = {{"log", a.out}, {"world", world.name}, {"seconds", robot.Now().seconds()},
+                            {"records", rec->records_written()},
+                            {"start", {start.x, start.y, start.theta}},
+                            {"ground_truth_end", {t.x, t.y, t.theta}},
+                            {"odometry_end", {o.x, o.y, o.theta}},
+                            {"control_periods_in_contact", contacts},
+                            {"route_done", driver ? driver->Done() : step_i >= steps.size()}};
+  std::cout << j.dump(2) << "\n";
+  return Status::Ok();
+}
+
+struct BenchArgs {
+  double seconds = 600;
+  int fans = 20000;
+  bool json = false;
+};
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct NullSink : SensorSink {
+  int64_t n = 0;
+  void AddScan(std::string_view, const LaserScan&) override { ++n; }
+  void AddImage(std::string_view, const OmniImage&) override { ++n; }
+  void AddOdometry(const Odometry&) override { ++n; }
+};
+
+// Drives the corridor of "floor" back and forth with the route driver for
+// `seconds` of simulated time; returns wall seconds.
+Result<double> TimedRun(const worlds::World& world, const sim::SimOptions& o, double seconds,
+                        Pose2* end, int64_t* measurements) {
+  OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, RobotDescription{}, o));
+  const worlds::NamedPose* start = world.FindStartPose("corridor");
+  sim::SimulatedRobot robot(model, start ? start->X_WB : Pose2{});
+  RouteDriver driver({{24, 1}, {2, 1}}, /*loop=*/true, RouteDriverOptions{.cruise_mps = 0.8});
+  ClearanceSink clear;
+  clear.front = model->lasers().empty() ? "" : model->lasers()[0].id;
+  NullSink count;
+  TeeSink tee(&clear, &count);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Time stop = Time::FromSeconds(seconds);
+  while (robot.Now() < stop) {
+    OM_RETURN_IF_ERROR(robot.base().Send(driver.Command(robot.ground_truth(), clear.clearance)));
+    OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + Duration::FromMilliseconds(100), tee));
+  }
+  const double wall = Since(t0);
+  *end = robot.ground_truth();
+  *measurements = count.n;
+  return wall;
+}
+
+Status RunBench(const BenchArgs& a) {
+  if (!(a.seconds > 0) || a.fans <= 0) return InvalidArgument("--seconds and --fans must be > 0");
+  OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld("floor"));
+  const sim::SimOptions full{.seed = 1, .physics_rate_hz = 100};
+  Pose2 end;
+  int64_t measurements = 0, m2 = 0;
+  OM_ASSIGN_OR_RETURN(double wall, TimedRun(world, full, a.seconds, &end, &measurements));
+  sim::SimOptions physics_only = full;
+  physics_only.lasers = false;
+  Pose2 end2;
+  OM_ASSIGN_OR_RETURN(double wall_physics, TimedRun(world, physics_only, a.seconds, &end2, &m2));
+
+  // Ray throughput of the 2D path at the laser plane, from poses in the corridor.
+  OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, RobotDescription{}, full));
+  const sim::SegmentGrid& grid = model->grid(0);
+  const sim::FanTable& fan = model->fan();
+  const double range = full.laser.range_max_m;
+  sim::Rng rng(9);
+  std::vector<Pose2> poses;
+  for (int i = 0; i < 256; ++i) {
+    poses.push_back({1 + 24 * rng.Uniform(), 0.3 + 1.4 * rng.Uniform(), 6.2832 * rng.Uniform() - 3.1416});
+  }
+  sim::SegmentGrid::Scratch scratch;
+  std::vector<sim::RayHit> hits;
+  double checksum = 0;
+  auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < a.fans; ++i) {
+    grid.CastFan(poses[i % poses.size()], fan, range, &scratch, &hits);
+    checksum += hits[i % hits.size()].distance < 100 ? hits[i % hits.size()].distance : 0;
+  }
+  const double fan_rays = static_cast<double>(a.fans) * fan.size() / Since(t0);
+  const int single = a.fans * fan.size() / 10;
+  t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < single; ++i) {
+    const Pose2& p = poses[i % poses.size()];
+    const sim::RayHit h = grid.CastRay({p.x, p.y}, p.theta + 0.0061 * (i % 1024), range);
+    checksum += h.hit() ? h.distance : 0;
+  }
+  const double dda_rays = single / Since(t0);
+  const int brute = std::max(1000, single / 200);
+  t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < brute; ++i) {
+    const Pose2& p = poses[i % poses.size()];
+    const sim::RayHit h = grid.CastRayBruteForce({p.x, p.y}, p.theta + 0.0061 * (i % 1024), range);
+    checksum += h.hit() ? h.distance : 0;
+  }
+  const double brute_rays = brute / Since(t0);
+
+  const nlohmann::json j = {
+      {"benchmark", "sim"},
+      {"world", "floor"},
+      {"sim_seconds", a.seconds},
+      {"physics_rate_hz", full.physics_rate_hz},
+      {"laser_rate_hz", full.laser.rate_hz},
+      {"lasers", model->lasers().size()},
+      {"beams_per_scan", fan.size()},
+      {"real_time_factor", a.seconds / wall},
+      {"real_time_factor_physics_only", a.seconds / wall_physics},
+      {"measurements", measurements},
+      {"end_pose", {end.x, end.y, end.theta}},
+      {"segments_at_laser_height", grid.size()},
+      {"rays_per_second", fan_rays},
+      {"rays_per_second_single_ray_grid", dda_rays},
+      {"baseline_rays_per_second_brute_force", brute_rays},
+      {"speedup_vs_brute_force", fan_rays / brute_rays},
+      {"checksum", checksum},
+  };
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
+void Add(CommandContext& ctx) {
+  auto scan = std::make_shared<ScanArgs>();
+  CLI::App* s = ctx.root.add_subcommand("scan", "Print both simulated URG-04LX scans at a pose");
+  s->add_option("--world", scan->world, "built-in world name or world file")->required();
+  s->add_option("--pose", scan->pose, "X,Y,THETA (m, m, rad) of the base in W, or a start pose name")
+      ->required();
+  s->add_option("--seed", scan->seed, "noise seed")->capture_default_str();
+  s->add_flag("--exact", scan->exact, "no range noise (still mm-quantised)");
+  s->add_flag("--json", scan->json, "print the scans as JSON (no return = null)");
+  ctx.OnRun(s, [scan] { return RunScan(*scan); });
+
+  auto drive = std::make_shared<DriveArgs>();
+  CLI::App* d = ctx.root.add_subcommand("drive", "Drive the simulated robot headless and record the run");
+  d->add_option("--world", drive->world, "built-in world name or world file")->capture_default_str();
+  d->add_option("--start", drive->start, "X,Y,THETA or a start pose name")->capture_default_str();
+  d->add_option("--waypoints", drive->waypoints, "\"x,y;x,y;...\" in W, driven by pure pursuit");
+  d->add_flag("--loop", drive->loop, "loop the waypoints");
+  d->add_option("--script", drive->script, "velocity script YAML: steps: [{duration, linear, angular}]");
+  d->add_option("--seconds", drive->seconds, "simulated time limit")->capture_default_str();
+  d->add_option("--seed", drive->seed, "scenario seed")->capture_default_str();
+  d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();
+  ctx.OnRun(d, [drive] { return RunDrive(*drive); });
+
+  auto bench = std::make_shared<BenchArgs>();
+  CLI::App* b = ctx.Group("bench", kBenchDescription)
+                    ->add_subcommand("sim", "Simulator real-time factor and 2D ray throughput");
+  b->add_option("--seconds", bench->seconds, "simulated seconds per run")->capture_default_str();
+  b->add_option("--fans", bench->fans, "682-beam fans for the ray benchmark")->capture_default_str();
+  b->add_flag("--json", bench->json, "pretty-print the JSON");
+  ctx.OnRun(b, [bench] { return RunBench(*bench); });
+}
+
+OMNIMERGE_COMMAND(sim, Add);
+
+}  // namespace
+}  // namespace omnimerge::app
