@@ -46,9 +46,10 @@ Status RunList(const WorldArgs& a) {
 Status RunCheck(const WorldArgs& a) {
   int bad = 0;
   for (const std::string& f : a.files) {
-    Result<worlds::World> w = worlds::LoadWorld(f);
+    std::vector<std::string> defects;
+    Result<worlds::World> w = worlds::LoadWorld(f, &defects);
     if (!w.ok()) {
-      std::cerr << w.status().message() << "\n";
+      for (const std::string& d : defects) std::cerr << d << "\n";
       ++bad;
       continue;
     }

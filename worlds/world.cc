@@ -429,9 +429,7 @@ std::vector<WorldIssue> CheckWorld(const World& world) {
                        Indexed("regions", i) + ".floor_material", &out);
     }
   }
-  if (!out.empty()) return out;
   CheckDoors(world, &out);
-  if (!out.empty()) return out;
 
   // Start poses must stand in free space.
   const std::vector<Prism> prisms = WorldPrisms(world);

@@ -148,6 +148,18 @@ TEST_F(WorldCheck, WrongType) {
   ExpectDefect(std::string(kHeader) + "wall_height: tall\n", 5, "expected a number");
 }
 
+// `world check` prints every defect, each with its own line.
+TEST_F(WorldCheck, EveryDefectIsListed) {
+  const std::string path = Write("w.yaml", std::string(kHeader) + kWalls +
+                                               "doors:\n  - {name: d, center: [2, 1.5]}\n"
+                                               "furniture:\n  - {name: m, shape: mesh, mesh: none.obj}\n");
+  std::vector<std::string> defects;
+  ASSERT_FALSE(LoadWorldFile(path, &defects).ok());
+  ASSERT_EQ(defects.size(), 2u);
+  EXPECT_EQ(defects[0].rfind(path + ":10:", 0), 0u) << defects[0];  // the mesh
+  EXPECT_EQ(defects[1].rfind(path + ":8:", 0), 0u) << defects[1];   // the door
+}
+
 TEST(WorldLoad, UnknownBuiltinNameListsTheBuiltins) {
   Result<World> w = LoadWorld("no-such-world");
   ASSERT_FALSE(w.ok());

@@ -20,8 +20,10 @@ namespace fs = std::filesystem;
 namespace {
 
 // The node an issue path ("walls[3].points") names, or the deepest one that exists.
+// (yaml-cpp: `a = b` on nodes assigns contents; reset() rebinds.)
 YAML::Node NodeAt(const YAML::Node& root, const std::string& path) {
-  YAML::Node node = root;
+  YAML::Node node;
+  node.reset(root);
   std::stringstream ss(path);
   std::string token;
   while (std::getline(ss, token, '.')) {
@@ -34,12 +36,15 @@ YAML::Node NodeAt(const YAML::Node& root, const std::string& path) {
       index = std::atoi(token.c_str() + br + 1);
     }
     if (!node.IsMap() || !node[key]) return node;
-    YAML::Node next = node[key];
+    YAML::Node next;
+    next.reset(node[key]);
     if (index >= 0) {
       if (!next.IsSequence() || index >= static_cast<int>(next.size())) return next;
-      next = next[index];
+      YAML::Node item;
+      item.reset(next[index]);
+      next.reset(item);
     }
-    node = next;
+    node.reset(next);
   }
   return node;
 }
@@ -81,34 +86,54 @@ void LoadAssets(const YAML::Node& root, const std::string& source, World* world,
   }
 }
 
-Result<World> ParseWorldNode(const YAML::Node& root, const std::string& source) {
-  if (!root.IsMap()) return InvalidArgument(config::Where(root, source) + ": a world file is a mapping of keys");
+Result<World> ParseWorldNode(const YAML::Node& root, const std::string& source,
+                             std::vector<std::string>* all) {
+  auto fail = [&](std::vector<std::string> errors) -> Status {
+    if (all) all->insert(all->end(), errors.begin(), errors.end());
+    std::string msg = errors.front();
+    if (errors.size() > 1) msg += " (and " + std::to_string(errors.size() - 1) + " more)";
+    return InvalidArgument(msg);
+  };
+  if (!root.IsMap()) return fail({config::Where(root, source) + ": a world file is a mapping of keys"});
   const YAML::Node v = root["version"];
   if (!v) {
-    return InvalidArgument(config::Where(root, source) + ": missing 'version: " +
-                           std::to_string(kWorldFormatVersion) + "' (world format version)");
+    return fail({config::Where(root, source) + ": missing 'version: " +
+                 std::to_string(kWorldFormatVersion) + "' (world format version)"});
   }
   int version = -1;
   if (!v.IsScalar() || !YAML::convert<int>::decode(v, version) || version != kWorldFormatVersion) {
-    return InvalidArgument(config::Where(v, source) + ": world format version '" +
-                           (v.IsScalar() ? v.Scalar() : std::string("?")) +
-                           "' is not supported (this build reads version " +
-                           std::to_string(kWorldFormatVersion) + ")");
+    return fail({config::Where(v, source) + ": world format version '" +
+                 (v.IsScalar() ? v.Scalar() : std::string("?")) +
+                 "' is not supported (this build reads version " + std::to_string(kWorldFormatVersion) +
+                 ")"});
   }
   World world;
-  OM_RETURN_IF_ERROR(config::ReadNode(root, source, &world));
+  {
+    // The one YAML loader's field reader, keeping every error (not only the first).
+    std::vector<std::string> errors;
+    config::internal::FieldReader top(root, source, "", &errors);
+    world.Fields(top);
+    top.Finish();
+    if (errors.empty()) {
+      const Status s = world.Validate();
+      if (!s.ok()) errors.push_back(config::Where(root, source) + ": " + s.message());
+    }
+    if (!errors.empty()) return fail(errors);
+  }
   world.source_path = source;
   EnsureDefaultMaterial(&world);
   std::vector<std::string> errors;
   LoadAssets(root, source, &world, &errors);
+  const size_t asset_errors = errors.size();
   for (const WorldIssue& issue : CheckWorld(world)) {
+    // A mesh that failed to load was reported above, with the reason.
+    if (asset_errors > 0 && issue.path.size() > 5 &&
+        issue.path.compare(issue.path.size() - 5, 5, ".mesh") == 0) {
+      continue;
+    }
     errors.push_back(config::Where(NodeAt(root, issue.path), source) + ": " + issue.message);
   }
-  if (!errors.empty()) {
-    std::string msg = errors.front();
-    if (errors.size() > 1) msg += " (and " + std::to_string(errors.size() - 1) + " more)";
-    return InvalidArgument(msg);
-  }
+  if (!errors.empty()) return fail(errors);
   return world;
 }
 
@@ -189,14 +214,23 @@ class FieldWriter {
 
 }  // namespace
 
-Result<World> ParseWorld(const std::string& yaml_text, const std::string& source) {
-  OM_ASSIGN_OR_RETURN(YAML::Node root, config::ParseYaml(yaml_text, source));
-  return ParseWorldNode(root, source);
+Result<World> ParseWorld(const std::string& yaml_text, const std::string& source,
+                         std::vector<std::string>* defects) {
+  Result<YAML::Node> root = config::ParseYaml(yaml_text, source);
+  if (!root.ok()) {
+    if (defects) defects->push_back(root.status().message());
+    return root.status();
+  }
+  return ParseWorldNode(*root, source, defects);
 }
 
-Result<World> LoadWorldFile(const std::string& path) {
-  OM_ASSIGN_OR_RETURN(YAML::Node root, config::ParseYamlFile(path));
-  return ParseWorldNode(root, path);
+Result<World> LoadWorldFile(const std::string& path, std::vector<std::string>* defects) {
+  Result<YAML::Node> root = config::ParseYamlFile(path);
+  if (!root.ok()) {
+    if (defects) defects->push_back(root.status().message());
+    return root.status();
+  }
+  return ParseWorldNode(*root, path, defects);
 }
 
 std::string BuiltinWorldDir() {
@@ -226,19 +260,21 @@ std::vector<std::string> BuiltinWorldNames() {
   return names;
 }
 
-Result<World> LoadWorld(const std::string& name_or_path) {
+Result<World> LoadWorld(const std::string& name_or_path, std::vector<std::string>* defects) {
   std::error_code ec;
   if (LooksLikePath(name_or_path) || fs::is_regular_file(name_or_path, ec)) {
-    return LoadWorldFile(name_or_path);
+    return LoadWorldFile(name_or_path, defects);
   }
   const std::string path = BuiltinWorldDir() + "/" + name_or_path + ".yaml";
   if (!fs::is_regular_file(path, ec)) {
     std::string known;
     for (const std::string& n : BuiltinWorldNames()) known += (known.empty() ? "" : ", ") + n;
-    return NotFound("unknown world '" + name_or_path + "' (built-in: " + known +
-                    "; or give a path to a .yaml file)");
+    const Status s = NotFound("unknown world '" + name_or_path + "' (built-in: " + known +
+                              "; or give a path to a .yaml file)");
+    if (defects) defects->push_back(s.message());
+    return s;
   }
-  return LoadWorldFile(path);
+  return LoadWorldFile(path, defects);
 }
 
 std::string WorldToYaml(const World& world_in) {

@@ -17,13 +17,16 @@
 namespace omnimerge::worlds {
 
 // Parses world YAML text; `source` names it in messages and is the folder
-// relative paths resolve against (its directory). Loads meshes.
-Result<World> ParseWorld(const std::string& yaml_text, const std::string& source);
+// relative paths resolve against (its directory). Loads meshes. The Status
+// carries the first defect ("(and N more)"); `defects`, when given, receives
+// every one, each "file:line:col: message".
+Result<World> ParseWorld(const std::string& yaml_text, const std::string& source,
+                         std::vector<std::string>* defects = nullptr);
 // Reads a world file.
-Result<World> LoadWorldFile(const std::string& path);
+Result<World> LoadWorldFile(const std::string& path, std::vector<std::string>* defects = nullptr);
 // A built-in name ("floor", "corridor", "box", see BuiltinWorldNames()) or a
 // path to a world file (anything containing '/' or ending in .yaml/.yml).
-Result<World> LoadWorld(const std::string& name_or_path);
+Result<World> LoadWorld(const std::string& name_or_path, std::vector<std::string>* defects = nullptr);
 
 // Names of the built-in worlds, sorted.
 std::vector<std::string> BuiltinWorldNames();
