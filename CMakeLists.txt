@@ -10,6 +10,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
 option(OMNIMERGE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(OMNIMERGE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
@@ -37,3 +43,8 @@ add_subdirectory(nav)      # SLAM, place recognition, merging: links robot only
 add_subdirectory(app)      # the omnimerge command line
 add_subdirectory(bench)    # Google Benchmark programs
 add_subdirectory(tests)    # cross-layer tests
+
+# `make test SAN=1` builds only the test executables labelled "san".
+list(REMOVE_DUPLICATES OMNIMERGE_SAN_TARGETS)
+list(REMOVE_ITEM OMNIMERGE_SAN_TARGETS "")
+add_custom_target(san_tests DEPENDS ${OMNIMERGE_SAN_TARGETS})

@@ -11,6 +11,17 @@ RouteDriver::RouteDriver(std::vector<Point2> route, bool loop, const RouteDriver
   if (loop_ && !route_.empty()) route_.push_back(route_.front());
 }
 
+void RouteDriver::StartNearest(const Point2& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < route_.size(); ++i) {
+    const double d = std::hypot(route_[i].x - p.x, route_[i].y - p.y);
+    if (d < best) {
+      best = d;
+      next_ = i;
+    }
+  }
+}
+
 VelocityCommand RouteDriver::Command(const Pose2& X_WB, double front_clearance_m) {
   VelocityCommand cmd;
   while (next_ < route_.size() &&

@@ -24,6 +24,8 @@ class RouteDriver {
   // The command for ground-truth pose X_WB; `front_clearance_m` is the
   // smallest front-laser range within +-30 degrees (+inf when clear).
   VelocityCommand Command(const Pose2& X_WB, double front_clearance_m);
+  // Skips ahead to the waypoint nearest p (for runs that start anywhere).
+  void StartNearest(const Point2& p);
   bool Done() const { return next_ >= route_.size(); }
   size_t next_waypoint() const { return next_; }
 

@@ -44,6 +44,7 @@ struct ScenarioRun {
   ScenarioStart start;
   std::vector<Point2> route;        // m, waypoints in W, driven in order
   bool loop_route = false;          // after the last waypoint, drive back to the first
+  bool from_nearest = false;        // begin at the waypoint nearest the start (random starts)
   double speed_mps = 0.4;           // m/s cruise speed
   double duration_s = 600;          // s of simulated time at most
   std::vector<std::string> preload; // names of earlier runs (or .ommap paths) loaded at start
@@ -55,6 +56,7 @@ struct ScenarioRun {
     v("start", start, "where the run starts");
     v("route", route, "[[x, y], ...] m in W");
     v("loop_route", loop_route, "bool");
+    v("from_nearest", from_nearest, "bool");
     v("speed", speed_mps, "m/s");
     v("duration", duration_s, "s");
     v("preload", preload, "list of run names or .ommap paths");

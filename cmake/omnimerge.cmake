@@ -17,16 +17,29 @@ function(omnimerge_path_definitions target)
     OMNIMERGE_BINARY_DIR="${CMAKE_BINARY_DIR}")
 endfunction()
 
+# Test executables whose name starts with one of these also carry the CTest
+# label "san": the set `make test SAN=1` builds and runs under ASan + UBSan
+# (parsers, codecs, maths; docs/architecture.md says why not all).
+set(OMNIMERGE_SAN_PREFIXES robot config nav hw)
+set(OMNIMERGE_SAN_TARGETS "" CACHE INTERNAL "test executables run under sanitizers")
+
 # omnimerge_tests(NAME <exe> SOURCES <files> LIBS <targets>)
 function(omnimerge_tests)
   cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS" ${ARGN})
+  set(labels unit)
+  foreach(prefix IN LISTS OMNIMERGE_SAN_PREFIXES)
+    if(T_NAME MATCHES "^${prefix}_")
+      list(APPEND labels san)
+      set(OMNIMERGE_SAN_TARGETS "${OMNIMERGE_SAN_TARGETS};${T_NAME}" CACHE INTERNAL "")
+    endif()
+  endforeach()
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   omnimerge_path_definitions(${T_NAME})
   gtest_discover_tests(${T_NAME}
     WORKING_DIRECTORY "${CMAKE_BINARY_DIR}"
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "unit" TIMEOUT 600)
+    PROPERTIES LABELS "${labels}" TIMEOUT 600)
 endfunction()
 
 function(omnimerge_layer)
