@@ -157,7 +157,26 @@ Result<HaarWeights> LoadWeights(const std::string& path) {
   return w;
 }
 
-double ScoreNaive(const HaarSignature& q, const HaarSignature& t, const HaarWeights& w) {
+namespace {
+
+// The straightforward reading of Eq. (1): one sign (+1/-1) per box coefficient.
+struct Unpacked {
+  std::array<std::array<int8_t, kBoxWidth * kBoxHeight>, kChannels> sign{};
+  std::array<float, kChannels> dc{};
+  bool colour = true;
+};
+
+Unpacked Unpack(const HaarSignature& s) {
+  Unpacked u;
+  for (int c = 0; c < kChannels; ++c)
+    for (int y = 0; y < kBoxHeight; ++y)
+      for (int x = 0; x < kBoxWidth; ++x) u.sign[c][y * kBoxWidth + x] = static_cast<int8_t>(SignatureSign(s, c, x, y));
+  u.dc = s.dc;
+  u.colour = s.colour;
+  return u;
+}
+
+double ScoreUnpacked(const Unpacked& q, const Unpacked& t, const HaarWeights& w) {
   const bool colour = q.colour && t.colour;
   const int channels = colour ? kChannels : 1;
   double sum = 0;
@@ -166,11 +185,17 @@ double ScoreNaive(const HaarSignature& q, const HaarSignature& t, const HaarWeig
     for (int y = 0; y < kBoxHeight; ++y) {
       for (int x = 0; x < kBoxWidth; ++x) {
         if (x == 0 && y == 0) continue;
-        if (SignatureSign(q, c, x, y) == SignatureSign(t, c, x, y)) sum += w.w[c][BinOf(x, y)];
+        if (q.sign[c][y * kBoxWidth + x] == t.sign[c][y * kBoxWidth + x]) sum += w.w[c][BinOf(x, y)];
       }
     }
   }
   return -sum;
+}
+
+}  // namespace
+
+double ScoreNaive(const HaarSignature& q, const HaarSignature& t, const HaarWeights& w) {
+  return ScoreUnpacked(Unpack(q), Unpack(t), w);
 }
 
 std::array<double, kChannels * kNumBins> PairFeatures(const HaarSignature& q,
@@ -258,15 +283,23 @@ void ScoreBestShift(const ShiftedSignatures& query, const TargetBlock& tb, const
   const int ns = static_cast<int>(query.shifted.size());
   const bool qcolour = query.shifted[0].colour;
   HaarSignature target;
+  Unpacked target_u;
+  std::vector<Unpacked> query_u;
+  if (kind == ScorerKind::kNaive) {
+    for (const HaarSignature& s : query.shifted) query_u.push_back(Unpack(s));
+  }
   for (size_t i = 0; i < tb.count; ++i) {
     const bool colour = qcolour && tb.colour[i] != 0;
     double best = std::numeric_limits<double>::infinity();
     int bs = 0;
-    if (kind == ScorerKind::kNaive) UnpackTarget(tb, i, target);
+    if (kind == ScorerKind::kNaive) {
+      UnpackTarget(tb, i, target);
+      target_u = Unpack(target);
+    }
     for (int s = 0; s < ns; ++s) {
       const double m =
           kind == ScorerKind::kNaive
-              ? ScoreNaive(query.shifted[s], target, w)
+              ? ScoreUnpacked(query_u[s], target_u, w)
               : ls.MismatchTerm(query.shifted[s].bits.data(), tb.bits + i * kSignatureWords, colour);
       if (m < best) {
         best = m;

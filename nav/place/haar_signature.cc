@@ -48,18 +48,12 @@ void SetBit(HaarSignature& s, int lane, int bit) {
   s.bits[lane / 2] |= uint64_t{1} << (32 * (lane % 2) + bit);
 }
 
-int Log2(int h) {
-  int l = 0;
-  while ((1 << (l + 1)) <= h) ++l;
-  return l;
-}
-
 // Coefficient k of the full orthonormal Haar transform of a length-n signal
 // with prefix sums `p` (p[0] = 0, p[i] = sum of the first i values; circular
 // shift `d` uses a prefix over the doubled signal).
 double CoefficientFromPrefix(const double* p, int n, int k, int d) {
   if (k == 0) return (p[d + n] - p[d]) / std::sqrt(static_cast<double>(n));
-  const int h = 1 << Log2(k);
+  const int h = 1 << (31 - __builtin_clz(static_cast<unsigned>(k)));
   const int len = n / h;
   const int a = d + (k - h) * len;
   const double first = p[a + len / 2] - p[a];
@@ -226,33 +220,48 @@ Result<PreparedPanorama> PreparePanorama(const PanoramaView& view) {
   return PreparePanorama(bgr);
 }
 
-HaarSignature ComputeSignature(const PreparedPanorama& pano, int shift) {
-  OM_CHECK(shift >= 0 && shift < kNumShifts);
+namespace {
+
+// Circular prefix sums of the 14 column-transformed rows of every channel:
+// prefix[(c * 14 + y) * 1025 + i] = sum of the first i values of the doubled row.
+std::vector<double> RowPrefixes(const PreparedPanorama& pano) {
   OM_CHECK(pano.column_coeffs.size() ==
            static_cast<size_t>(kChannels) * kBoxHeight * kPanoramaWidth);
-  const int d = ShiftColumns(shift);
-  // Row coefficients x < 56 of the 14 column-transformed rows, shifted by d.
-  std::array<std::array<std::array<double, kBoxWidth>, kBoxHeight>, kChannels> coeff{};
-  std::vector<double> p(2 * kPanoramaWidth + 1);
-  for (int c = 0; c < kChannels; ++c) {
-    for (int y = 0; y < kBoxHeight; ++y) {
-      const double* row =
-          pano.column_coeffs.data() + (static_cast<size_t>(c) * kBoxHeight + y) * kPanoramaWidth;
-      p[0] = 0;
-      for (int i = 0; i < 2 * kPanoramaWidth; ++i) p[i + 1] = p[i] + row[i % kPanoramaWidth];
-      for (int x = 0; x < kBoxWidth; ++x) {
-        coeff[c][y][x] = CoefficientFromPrefix(p.data(), kPanoramaWidth, x, d);
-      }
-    }
+  constexpr int kLen = 2 * kPanoramaWidth + 1;
+  std::vector<double> prefix(static_cast<size_t>(kChannels) * kBoxHeight * kLen);
+  for (int r = 0; r < kChannels * kBoxHeight; ++r) {
+    const double* row = pano.column_coeffs.data() + static_cast<size_t>(r) * kPanoramaWidth;
+    double* p = prefix.data() + static_cast<size_t>(r) * kLen;
+    p[0] = 0;
+    for (int i = 0; i < 2 * kPanoramaWidth; ++i) p[i + 1] = p[i] + row[i % kPanoramaWidth];
   }
-  return PackSignature([&](int c, int x, int y) { return coeff[c][y][x]; }, pano.colour);
+  return prefix;
+}
+
+HaarSignature SignatureFromPrefixes(const std::vector<double>& prefix, bool colour, int shift) {
+  constexpr int kLen = 2 * kPanoramaWidth + 1;
+  const int d = ShiftColumns(shift);
+  return PackSignature(
+      [&](int c, int x, int y) {
+        return CoefficientFromPrefix(prefix.data() + static_cast<size_t>(c * kBoxHeight + y) * kLen,
+                                     kPanoramaWidth, x, d);
+      },
+      colour);
+}
+
+}  // namespace
+
+HaarSignature ComputeSignature(const PreparedPanorama& pano, int shift) {
+  OM_CHECK(shift >= 0 && shift < kNumShifts);
+  return SignatureFromPrefixes(RowPrefixes(pano), pano.colour, shift);
 }
 
 ShiftedSignatures ComputeShiftedSignatures(const PreparedPanorama& pano, int num_shifts) {
   OM_CHECK(num_shifts >= 1 && num_shifts <= kNumShifts);
+  const std::vector<double> prefix = RowPrefixes(pano);
   ShiftedSignatures out;
   out.shifted.reserve(num_shifts);
-  for (int s = 0; s < num_shifts; ++s) out.shifted.push_back(ComputeSignature(pano, s));
+  for (int s = 0; s < num_shifts; ++s) out.shifted.push_back(SignatureFromPrefixes(prefix, pano.colour, s));
   return out;
 }
 
