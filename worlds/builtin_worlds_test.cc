@@ -50,6 +50,19 @@ TEST(BuiltinWorlds, AllLoadAndMesh) {
   }
 }
 
+// Writing a world and reading it back gives the same world, meshes included.
+TEST(BuiltinWorlds, YamlRoundTrip) {
+  for (const std::string& n : BuiltinWorldNames()) {
+    Result<World> w = LoadWorld(n);
+    ASSERT_TRUE(w.ok()) << n << ": " << w.status().message();
+    const std::string yaml = WorldToYaml(*w);
+    Result<World> back = ParseWorld(yaml, w->source_path);
+    ASSERT_TRUE(back.ok()) << n << ": " << back.status().message();
+    EXPECT_EQ(WorldToYaml(*back), yaml) << n;
+    EXPECT_EQ(BuildWorldMesh(*back).NumTriangles(), BuildWorldMesh(*w).NumTriangles()) << n;
+  }
+}
+
 TEST(FloorWorld, SeedRoomsAndStartPoses) {
   Result<World> w = LoadWorld("floor");
   ASSERT_TRUE(w.ok()) << w.status().message();

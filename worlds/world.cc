@@ -290,7 +290,11 @@ DoorPlacement PlaceDoor(const World& world, const Door& door) {
       const double len = Dist(a, b);
       const double along = t * len;
       if (d > tol || d >= best_d) continue;
-      if (along - 0.5 * door.width_m < -1e-9 || along + 0.5 * door.width_m > len + 1e-9) continue;
+      // The opening stays a wall thickness clear of the segment's ends (mitred joints).
+      const double clear = world.WallThickness(w);
+      if (along - 0.5 * door.width_m < clear - 1e-9 || along + 0.5 * door.width_m > len - clear + 1e-9) {
+        continue;
+      }
       best = {true, static_cast<int>(wi), static_cast<int>(s), along};
       best_d = d;
     }
@@ -351,7 +355,7 @@ void CheckDoors(const World& world, std::vector<WorldIssue>* out) {
                         " m) is not on a wall";
       if (!d.wall.empty()) msg += " named '" + d.wall + "'";
       if (nearest < 1e299) msg += " (nearest wall centre line " + Fmt(nearest) + " m away)";
-      msg += "; the whole opening must lie on one straight wall segment";
+      msg += "; the whole opening must lie on one straight wall segment, a wall thickness clear of its ends";
       out->push_back({Indexed("doors", i) + ".center", msg});
       continue;
     }

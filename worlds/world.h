@@ -88,8 +88,9 @@ struct Wall {
 };
 
 // A door in a wall: an opening of width_m centred at `center` (which must lie
-// on the centre line of one straight wall segment, with the whole opening on
-// that segment). Open: a gap up to height_m (a lintel above). Closed: the gap
+// on the centre line of one straight wall segment (within half the wall's
+// thickness), with the whole opening on that segment and at least one wall
+// thickness clear of the segment's ends). Open: a gap up to height_m (a lintel above). Closed: the gap
 // is filled by a panel of `material`, as solid to the laser as the wall.
 struct Door {
   std::string name;                  // optional, e.g. "high-voltage lab"
