@@ -1,6 +1,8 @@
 #include "render/world_scene.h"
 
+#include "render/test_scenes.h"
 #include "worlds/texture.h"
+#include "worlds/world_loader.h"
 
 namespace omnimerge::render {
 namespace {
@@ -59,6 +61,16 @@ Result<Scene> SceneFromWorld(const worlds::World& world, const WorldSceneOptions
   }
   OM_RETURN_IF_ERROR(scene.Validate().WithContext(where));
   return scene;
+}
+
+Result<NamedScene> LoadScene(const std::string& name_or_path, const WorldSceneOptions& options) {
+  if (name_or_path == "coloured_box_room") return NamedScene{ColouredBoxRoom(), Pose2{}};
+  if (name_or_path == "textured_box_room") return NamedScene{TexturedBoxRoom(), Pose2{}};
+  OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(name_or_path));
+  NamedScene out;
+  OM_ASSIGN_OR_RETURN(out.scene, SceneFromWorld(world, options));
+  if (!world.start_poses.empty()) out.start = world.start_poses.front().X_WB;
+  return out;
 }
 
 }  // namespace omnimerge::render

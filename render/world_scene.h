@@ -24,4 +24,14 @@ struct WorldSceneOptions {
 // (an unreadable image file), or when the mesh lacks normals or UVs.
 Result<Scene> SceneFromWorld(const worlds::World& world, const WorldSceneOptions& options = {});
 
+// A scene by name: a built-in world or world file (worlds::LoadWorld), or one
+// of the render test scenes "coloured_box_room" / "textured_box_room"
+// (render/test_scenes.h). `start` is the world's first start pose (identity
+// when it has none).
+struct NamedScene {
+  Scene scene;
+  Pose2 start;
+};
+Result<NamedScene> LoadScene(const std::string& name_or_path, const WorldSceneOptions& options = {});
+
 }  // namespace omnimerge::render
