@@ -4,6 +4,7 @@
 //                   --out RUN.omlog [--seconds S] [--seed N]
 //   omnimerge bench sim [--seconds S] [--json]
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -217,6 +218,14 @@ double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// CPU seconds of this thread: the one-core cost, unaffected by other load on
+// a shared machine (wall time is reported beside it).
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 struct NullSink : SensorSink {
   int64_t n = 0;
   void AddScan(std::string_view, const LaserScan&) override { ++n; }
@@ -226,7 +235,11 @@ struct NullSink : SensorSink {
 
 // Drives the corridor of "floor" back and forth with the route driver for
 // `seconds` of simulated time; returns wall seconds.
-Result<double> TimedRun(const worlds::World& world, const sim::SimOptions& o, double seconds,
+struct Timing {
+  double wall_s = 0, cpu_s = 0;
+};
+
+Result<Timing> TimedRun(const worlds::World& world, const sim::SimOptions& o, double seconds,
                         Pose2* end, int64_t* measurements) {
   OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, RobotDescription{}, o));
   const worlds::NamedPose* start = world.FindStartPose("corridor");
@@ -237,15 +250,16 @@ Result<double> TimedRun(const worlds::World& world, const sim::SimOptions& o, do
   NullSink count;
   TeeSink tee(&clear, &count);
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = ThreadCpuSeconds();
   const Time stop = Time::FromSeconds(seconds);
   while (robot.Now() < stop) {
     OM_RETURN_IF_ERROR(robot.base().Send(driver.Command(robot.ground_truth(), clear.clearance)));
     OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + Duration::FromMilliseconds(100), tee));
   }
-  const double wall = Since(t0);
+  const Timing t{Since(t0), ThreadCpuSeconds() - c0};
   *end = robot.ground_truth();
   *measurements = count.n;
-  return wall;
+  return t;
 }
 
 Status RunBench(const BenchArgs& a) {
@@ -254,11 +268,11 @@ Status RunBench(const BenchArgs& a) {
   const sim::SimOptions full{.seed = 1, .physics_rate_hz = 100};
   Pose2 end;
   int64_t measurements = 0, m2 = 0;
-  OM_ASSIGN_OR_RETURN(double wall, TimedRun(world, full, a.seconds, &end, &measurements));
+  OM_ASSIGN_OR_RETURN(Timing wall, TimedRun(world, full, a.seconds, &end, &measurements));
   sim::SimOptions physics_only = full;
   physics_only.lasers = false;
   Pose2 end2;
-  OM_ASSIGN_OR_RETURN(double wall_physics, TimedRun(world, physics_only, a.seconds, &end2, &m2));
+  OM_ASSIGN_OR_RETURN(Timing wall_physics, TimedRun(world, physics_only, a.seconds, &end2, &m2));
 
   // Ray throughput of the 2D path at the laser plane, from poses in the corridor.
   OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, RobotDescription{}, full));
@@ -273,28 +287,28 @@ Status RunBench(const BenchArgs& a) {
   sim::SegmentGrid::Scratch scratch;
   std::vector<sim::RayHit> hits;
   double checksum = 0;
-  auto t0 = std::chrono::steady_clock::now();
+  double t0 = ThreadCpuSeconds();
   for (int i = 0; i < a.fans; ++i) {
     grid.CastFan(poses[i % poses.size()], fan, range, &scratch, &hits);
     checksum += hits[i % hits.size()].distance < 100 ? hits[i % hits.size()].distance : 0;
   }
-  const double fan_rays = static_cast<double>(a.fans) * fan.size() / Since(t0);
+  const double fan_rays = static_cast<double>(a.fans) * fan.size() / (ThreadCpuSeconds() - t0);
   const int single = a.fans * fan.size() / 10;
-  t0 = std::chrono::steady_clock::now();
+  t0 = ThreadCpuSeconds();
   for (int i = 0; i < single; ++i) {
     const Pose2& p = poses[i % poses.size()];
     const sim::RayHit h = grid.CastRay({p.x, p.y}, p.theta + 0.0061 * (i % 1024), range);
     checksum += h.hit() ? h.distance : 0;
   }
-  const double dda_rays = single / Since(t0);
+  const double dda_rays = single / (ThreadCpuSeconds() - t0);
   const int brute = std::max(1000, single / 200);
-  t0 = std::chrono::steady_clock::now();
+  t0 = ThreadCpuSeconds();
   for (int i = 0; i < brute; ++i) {
     const Pose2& p = poses[i % poses.size()];
     const sim::RayHit h = grid.CastRayBruteForce({p.x, p.y}, p.theta + 0.0061 * (i % 1024), range);
     checksum += h.hit() ? h.distance : 0;
   }
-  const double brute_rays = brute / Since(t0);
+  const double brute_rays = brute / (ThreadCpuSeconds() - t0);
 
   const nlohmann::json j = {
       {"benchmark", "sim"},
@@ -304,8 +318,10 @@ Status RunBench(const BenchArgs& a) {
       {"laser_rate_hz", full.laser.rate_hz},
       {"lasers", model->lasers().size()},
       {"beams_per_scan", fan.size()},
-      {"real_time_factor", a.seconds / wall},
-      {"real_time_factor_physics_only", a.seconds / wall_physics},
+      {"timing", "thread CPU time (one core); *_wall use wall-clock time"},
+      {"real_time_factor", a.seconds / wall.cpu_s},
+      {"real_time_factor_wall", a.seconds / wall.wall_s},
+      {"real_time_factor_physics_only", a.seconds / wall_physics.cpu_s},
       {"measurements", measurements},
       {"end_pose", {end.x, end.y, end.theta}},
       {"segments_at_laser_height", grid.size()},
