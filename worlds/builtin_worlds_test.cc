@@ -92,6 +92,31 @@ TEST(FloorWorld, HighVoltageLabIsUnreachable) {
   }
 }
 
+// The 2D slice and the cut of the 3D mesh give the same first hits in the
+// furnished floor (doors, lintels, tables, cylinders, a mesh chair), at the
+// laser height and above the door openings.
+TEST(FloorWorld, SliceAgreesWithMeshCut) {
+  Result<World> w = LoadWorld("floor");
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  const TriangleMesh mesh = BuildWorldMesh(*w);
+  for (double z : {0.3, 0.8, 2.2}) {
+    const std::vector<Segment2> a = SliceAtHeight(*w, z), b = SliceMesh(mesh, z);
+    for (const char* pose : {"g15", "g10", "corridor", "junction A", "g13"}) {
+      const NamedPose* p = w->FindStartPose(pose);
+      ASSERT_NE(p, nullptr);
+      for (int i = 0; i < 360; ++i) {
+        const double ang = (i + 0.37) * M_PI / 180;
+        const double ra = Ray(a, {p->X_WB.x, p->X_WB.y}, ang), rb = Ray(b, {p->X_WB.x, p->X_WB.y}, ang);
+        if (std::isinf(ra) || std::isinf(rb)) {
+          EXPECT_EQ(std::isinf(ra), std::isinf(rb)) << pose << " z " << z << " beam " << i;
+        } else {
+          EXPECT_NEAR(ra, rb, 1e-4) << pose << " z " << z << " beam " << i;  // float mesh
+        }
+      }
+    }
+  }
+}
+
 // Perceptual aliasing: from the two junction poses, every laser-plane ray
 // shorter than 3 m has the same length, while the surfaces hit carry
 // different materials with different textures.
