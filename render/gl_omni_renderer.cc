@@ -39,11 +39,12 @@ uniform vec3 u_color;
 uniform int u_textured;
 uniform sampler2D u_tex;
 uniform vec3 u_ambient;
-uniform int u_nlamps;
+uniform int u_npoint;
+uniform int u_ndir;
 uniform vec4 u_lamp_pos[16];
 uniform vec3 u_lamp_rad[16];
 uniform float u_exposure;
-uniform float u_falloff2;
+uniform float u_inv_falloff2;
 out vec4 o_color;
 void main() {
   vec3 n = v_nrm;
@@ -51,18 +52,14 @@ void main() {
   if (len > 0.0) n /= len;
   if (dot(n, u_eye - v_pos) < 0.0) n = -n;
   vec3 L = u_ambient;
-  for (int i = 0; i < u_nlamps; ++i) {
-    float w;
-    if (u_lamp_pos[i].w > 0.5) {
-      w = max(0.0, -dot(n, u_lamp_pos[i].xyz));
-    } else {
-      vec3 l = u_lamp_pos[i].xyz - v_pos;
-      float d2 = dot(l, l);
-      float d = sqrt(d2);
-      float ndl = d > 0.0 ? dot(n, l) / d : 0.0;
-      w = max(0.0, ndl) / (1.0 + d2 / u_falloff2);
-    }
-    L += w * u_lamp_rad[i];
+  // Point lamps first, then directional ones (uploaded in that order).
+  for (int i = 0; i < u_npoint; ++i) {
+    vec3 l = u_lamp_pos[i].xyz - v_pos;
+    float d2 = dot(l, l);
+    L += (max(0.0, dot(n, l)) * inversesqrt(max(d2, 1e-20)) / (1.0 + d2 * u_inv_falloff2)) * u_lamp_rad[i];
+  }
+  for (int i = u_npoint; i < u_npoint + u_ndir; ++i) {
+    L += max(0.0, -dot(n, u_lamp_pos[i].xyz)) * u_lamp_rad[i];
   }
   vec3 albedo = u_color;
   if (u_textured != 0) albedo *= texture(u_tex, v_uv).rgb;
@@ -298,15 +295,21 @@ Status GlOmniRenderer::Render(const Vec3f& c, double yaw_WQ, uint8_t* rgb) {
   glUniform1i(glGetUniformLocation(face_program_, "u_tex"), 0);
   glUniform3fv(glGetUniformLocation(face_program_, "u_ambient"), 1, lights_.ambient.data());
   glUniform1f(glGetUniformLocation(face_program_, "u_exposure"), lights_.exposure);
-  glUniform1f(glGetUniformLocation(face_program_, "u_falloff2"), kLightFalloffM * kLightFalloffM);
+  glUniform1f(glGetUniformLocation(face_program_, "u_inv_falloff2"), 1.0f / (kLightFalloffM * kLightFalloffM));
   const int nl = static_cast<int>(lights_.lamps.size());
-  glUniform1i(glGetUniformLocation(face_program_, "u_nlamps"), nl);
   std::vector<float> lp, lr;
-  for (const auto& l : lights_.lamps) {
-    lp.insert(lp.end(), {l.position_or_direction[0], l.position_or_direction[1],
-                         l.position_or_direction[2], l.directional ? 1.0f : 0.0f});
-    lr.insert(lr.end(), l.radiance.begin(), l.radiance.end());
+  int npoint = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const auto& l : lights_.lamps) {
+      if (l.directional != (pass == 1)) continue;
+      lp.insert(lp.end(), {l.position_or_direction[0], l.position_or_direction[1],
+                           l.position_or_direction[2], 0.0f});
+      lr.insert(lr.end(), l.radiance.begin(), l.radiance.end());
+      npoint += pass == 0 ? 1 : 0;
+    }
   }
+  glUniform1i(glGetUniformLocation(face_program_, "u_npoint"), npoint);
+  glUniform1i(glGetUniformLocation(face_program_, "u_ndir"), nl - npoint);
   if (nl > 0) {
     glUniform4fv(glGetUniformLocation(face_program_, "u_lamp_pos"), nl, lp.data());
     glUniform3fv(glGetUniformLocation(face_program_, "u_lamp_rad"), nl, lr.data());
