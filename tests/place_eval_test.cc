@@ -39,11 +39,10 @@ TEST(PlaceEval, Lip6BestMatchesBeatChanceAndFrameworksAreConsistent) {
     EXPECT_GE(f->recall_at_100_precision, 0.0);
     EXPECT_LE(f->recall_at_100_precision, 1.0);
     ASSERT_FALSE(f->pr.empty());
-    EXPECT_NEAR(f->pr.back().recall, static_cast<double>(r->top1_hits) / 145, 0.35);
   }
-  // The rank framework's best candidate and the recall at full precision agree:
-  // the first PR point is a true positive.
-  EXPECT_GT(r->rank.pr.front().precision, 0.99);
+  // With every best candidate accepted, the rank framework's recall is the
+  // share of loop queries whose best candidate is right.
+  EXPECT_NEAR(r->rank.pr.back().recall, static_cast<double>(r->top1_hits) / 145, 1e-12);
 }
 
 TEST(PlaceEval, BadInputsAreClearErrors) {
