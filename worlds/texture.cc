@@ -64,8 +64,8 @@ TextureImage Fill(int n, F&& f) {
   img.rgb.resize(static_cast<size_t>(n) * n * 3);
   for (int y = 0; y < n; ++y) {
     for (int x = 0; x < n; ++x) {
-      // u to the right, v up (row 0 is the top, v close to 1).
-      const double u = (x + 0.5) / n, v = 1.0 - (y + 0.5) / n;
+      // Row 0 is v close to 0 (the bottom): OpenGL's glTexImage2D order.
+      const double u = (x + 0.5) / n, v = (y + 0.5) / n;
       const Color c = f(u, v);
       uint8_t* p = &img.rgb[(static_cast<size_t>(y) * n + x) * 3];
       p[0] = Byte(c.r);
@@ -133,8 +133,10 @@ Result<TextureImage> MakeTexture(const Material& m, int n, const std::string& ba
     if (path.is_relative() && !base_dir.empty()) path = std::filesystem::path(base_dir) / path;
     const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
     if (bgr.empty()) return DataLoss("texture image '" + path.string() + "' is missing or unreadable");
-    cv::Mat rgb;
+    cv::Mat rgb, flipped;
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    cv::flip(rgb, flipped, 0);  // the picture's top row at v = 1
+    rgb = flipped;
     TextureImage img;
     img.width = rgb.cols;
     img.height = rgb.rows;

@@ -28,9 +28,12 @@ namespace omnimerge::worlds {
 struct TextureImage {
   int width = 0;               // px
   int height = 0;              // px
-  std::vector<uint8_t> rgb;    // row-major, top row first, 3 bytes (sRGB) per pixel
+  // Row-major, 3 bytes (sRGB) per pixel; row 0 is texture coordinate v = 0
+  // and column 0 is u = 0, so the bytes go to glTexImage2D as they are (an
+  // "image" file is flipped on load: its top row is v = 1).
+  std::vector<uint8_t> rgb;
 
-  // Pixel (x, y) as a colour in [0, 1].
+  // Pixel in column x of row y (row 0: v = 0) as a colour in [0, 1].
   Color At(int x, int y) const;
 };
 

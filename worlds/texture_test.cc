@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 
 namespace omnimerge::worlds {
 namespace {
@@ -51,12 +55,31 @@ TEST(Texture, NoiseAndWoodTileSeamlessly) {
 
 TEST(Texture, CheckerHasBothColours) {
   const TextureImage t = *MakeTexture(Mat("checker", 0), 16);
-  const Color tl = t.At(0, 0), tr = t.At(15, 0);
-  // Cells with u and v on the same side of 0.5 take colour 1: the top-right
-  // (u, v > 0.5); the top-left (u < 0.5 < v) takes colour 2.
-  EXPECT_NEAR(tr.r, 0.9, 0.01);
-  EXPECT_NEAR(tl.r, 0.1, 0.01);
+  // Cells with u and v on the same side of 0.5 take colour 1. Row 0 is
+  // v = 0: pixel (0, 0) has u, v < 0.5 (colour 1), pixel (15, 0) has
+  // u > 0.5 > v (colour 2), pixel (15, 15) has u, v > 0.5 (colour 1).
+  EXPECT_NEAR(t.At(0, 0).r, 0.9, 0.01);
+  EXPECT_NEAR(t.At(15, 0).r, 0.1, 0.01);
+  EXPECT_NEAR(t.At(15, 15).r, 0.9, 0.01);
   EXPECT_FALSE(MakeTexture(Mat("checker", 0), 2).ok());
+}
+
+// An image file is read with its top row at v = 1 (the last row of bytes).
+TEST(Texture, ImageFileTopRowIsVOne) {
+  const std::string dir = std::filesystem::temp_directory_path() / ("omnimerge-tex-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  cv::Mat img(2, 3, CV_8UC3, cv::Scalar(255, 0, 0));           // BGR blue everywhere
+  img.row(0).setTo(cv::Scalar(0, 0, 255));                      // top row red
+  ASSERT_TRUE(cv::imwrite(dir + "/t.png", img));
+  Material m = Mat("image", 0);
+  m.image = "t.png";
+  Result<TextureImage> t = MakeTexture(m, 256, dir);
+  std::filesystem::remove_all(dir);
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  EXPECT_EQ(t->width, 3);
+  EXPECT_EQ(t->height, 2);
+  EXPECT_NEAR(t->At(0, 1).r, 1.0, 1e-9);  // last row of bytes = top of the picture = red
+  EXPECT_NEAR(t->At(0, 0).b, 1.0, 1e-9);  // first row = bottom = blue
 }
 
 TEST(Texture, MissingImageIsAnError) {
