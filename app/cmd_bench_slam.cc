@@ -1,0 +1,211 @@
+// omnimerge bench psm --json: PSM speed (682- and 1364-beam scans) and
+// accuracy on seeded simulated pairs (polygon rooms, true offsets up to 0.5 m
+// and 20 degrees, identity initial guess), against a point-to-point ICP
+// baseline (nanoflann k-d tree) written for this benchmark, on the same pairs.
+// omnimerge bench ekf --landmarks N --json: time of one EKF update with N
+// reference scans in the state.
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <nanoflann.hpp>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <random>
+
+#include <Eigen/Dense>
+
+#include "app/command.h"
+#include "nav/scan/psm.h"
+#include "nav/scan/testing/polygon_room.h"
+#include "nav/slam/ekf_slam.h"
+
+namespace omnimerge::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
+
+// Point-to-point ICP baseline (Besl & McKay), nearest neighbours by k-d tree.
+struct Cloud {
+  std::vector<Point2> pts;
+  size_t kdtree_get_point_count() const { return pts.size(); }
+  double kdtree_get_pt(size_t i, size_t d) const { return d == 0 ? pts[i].x : pts[i].y; }
+  template <class B> bool kdtree_get_bbox(B&) const { return false; }
+};
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 2>;
+
+Pose2 Icp(const Cloud& ref, const Tree& tree, const std::vector<Point2>& cur, Pose2 T) {
+  for (int it = 0; it < 50; ++it) {
+    Eigen::Vector2d mr = Eigen::Vector2d::Zero(), mc = Eigen::Vector2d::Zero();
+    std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
+    for (const Point2& p : cur) {
+      const Point2 q = T * p;
+      const double query[2] = {q.x, q.y};
+      size_t idx;
+      double d2;
+      nanoflann::KNNResultSet<double> rs(1);
+      rs.init(&idx, &d2);
+      tree.findNeighbors(rs, query, nanoflann::SearchParams());
+      if (d2 > 0.3 * 0.3) continue;
+      pairs.emplace_back(Eigen::Vector2d(ref.pts[idx].x, ref.pts[idx].y), Eigen::Vector2d(q.x, q.y));
+    }
+    if (pairs.size() < 10) break;
+    for (auto& [r, c] : pairs) { mr += r; mc += c; }
+    mr /= pairs.size();
+    mc /= pairs.size();
+    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+    for (auto& [r, c] : pairs) H += (c - mc) * (r - mr).transpose();
+    const double th = std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1));
+    const Eigen::Rotation2Dd R(th);
+    const Eigen::Vector2d t = mr - R * mc;
+    T = Pose2{t.x(), t.y(), th} * T;
+    if (std::abs(th) < 1e-5 && t.norm() < 1e-5) break;
+  }
+  return T;
+}
+
+struct PsmArgs {
+  int pairs = 200;
+  uint32_t seed = 1;
+  bool json = false;
+};
+
+Status RunPsm(const PsmArgs& a) {
+  if (a.pairs <= 0) return InvalidArgument("--pairs must be positive");
+  nlohmann::json out = {{"benchmark", "psm"}, {"pairs", a.pairs}, {"seed", a.seed},
+                        {"max_offset_m", 0.5}, {"max_offset_deg", 20}, {"range_noise_m", 0.01}};
+  for (const bool combined : {false, true}) {
+    std::mt19937 rng(a.seed);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const nav::PolarScanMatcher psm;
+    std::vector<double> t_psm, t_icp;
+    int ok = 0, within = 0, icp_within = 0, beams = 0;
+    for (int k = 0; k < a.pairs; ++k) {
+      const nav::testing::PolygonRoom room = nav::testing::RandomRoom(rng);
+      const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
+      const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
+      const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * std::numbers::pi / 180 * U(rng)};
+      auto scan_at = [&](const Pose2& X_WB) {
+        const LaserScan f = nav::testing::CastScan(room, X_WB, nav::testing::UrgFront(), rng);
+        if (!combined) return nav::PrepareScan(f).value();
+        const LaserScan r = nav::testing::CastScan(room, X_WB, nav::testing::UrgRear(), rng);
+        return nav::CombineScans({&f, &r}).value();
+      };
+      const nav::PolarScan ref = scan_at(X_WR), cur = scan_at(X_WR * X_RC);
+      beams = ref.size();
+      nav::PsmMatch m;
+      auto t0 = Clock::now();
+      for (int rep = 0; rep < 3; ++rep) m = psm.Match(ref, cur);
+      t_psm.push_back(Ms(t0) / 3);
+      ok += m.ok();
+      within += m.ok() && TranslationDistance(m.X_RC, X_RC) < 0.02 &&
+                RotationDistance(m.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      // ICP on the same preprocessed points, in base frames.
+      Cloud rc;
+      for (const Point2& p : ref.Points()) rc.pts.push_back(ref.X_BS * p);
+      std::vector<Point2> cc;
+      for (const Point2& p : cur.Points()) cc.push_back(cur.X_BS * p);
+      t0 = Clock::now();
+      Tree tree(2, rc, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+      const Pose2 icp = Icp(rc, tree, cc, Pose2::Identity());
+      t_icp.push_back(Ms(t0));
+      icp_within += TranslationDistance(icp, X_RC) < 0.02 &&
+                    RotationDistance(icp, X_RC) < 0.5 * std::numbers::pi / 180;
+    }
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const double mp = median(t_psm), mi = median(t_icp);
+    out[std::to_string(beams) + "_beams"] = {
+        {"ms_per_match", mp},
+        {"success_rate", static_cast<double>(within) / a.pairs},
+        {"converged_rate", static_cast<double>(ok) / a.pairs},
+        {"baseline_icp_ms_per_match", mi},
+        {"baseline_icp_success_rate", static_cast<double>(icp_within) / a.pairs},
+        {"speedup_vs_icp", mi / mp}};
+  }
+  std::cout << (a.json ? out.dump(2) : out.dump()) << "\n";
+  return Status::Ok();
+}
+
+struct EkfArgs {
+  int landmarks = 1000;
+  int updates = 20;
+  bool json = false;
+};
+
+Status RunEkf(const EkfArgs& a) {
+  if (a.landmarks <= 0 || a.updates <= 0) return InvalidArgument("--landmarks and --updates must be positive");
+  nav::EkfSlamOptions o;
+  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, 0.01);
+  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  for (int i = 0; i < a.landmarks; ++i) {
+    slam.Predict(0.1, 0.1005);
+    slam.AppendLandmark(Pose2{0.5, 0.1, 0.02}, R, nav::ReferenceScan{});
+  }
+  std::vector<double> t_upd, t_pred;
+  int accepted = 0;
+  for (int k = 0; k < a.updates; ++k) {
+    const int i = static_cast<int>(rng() % a.landmarks);
+    const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
+    auto t0 = Clock::now();
+    accepted += slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, R, 1e9);
+    t_upd.push_back(Ms(t0));
+    t0 = Clock::now();
+    slam.Predict(0.05, 0.05);
+    t_pred.push_back(Ms(t0));
+  }
+  std::sort(t_upd.begin(), t_upd.end());
+  std::sort(t_pred.begin(), t_pred.end());
+  // Baseline: the textbook update with dense Eigen products, H as a dense
+  // 3 x n matrix, the simple form P - K S K^T (the dense Joseph form
+  // (I-KH) P (I-KH)^T is O(n^3) and would take tens of seconds here).
+  const int n = slam.state_size();
+  Eigen::MatrixXd P = slam.covariance();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, n);
+  H.leftCols<3>().setIdentity();
+  H.block<3, 3>(0, 3).setIdentity();
+  auto t0 = Clock::now();
+  const Eigen::MatrixXd PHt = P * H.transpose();
+  const Eigen::Matrix3d S = H * PHt + R;
+  const Eigen::MatrixXd K = PHt * S.inverse();
+  P.noalias() -= K * (S * K.transpose());
+  const double dense_ms = Ms(t0);
+  const Eigen::MatrixXd& Pj = P;
+  const nlohmann::json j = {{"benchmark", "ekf"},
+                            {"landmarks", a.landmarks},
+                            {"state_size", n},
+                            {"updates", a.updates},
+                            {"accepted", accepted},
+                            {"update_ms", t_upd[t_upd.size() / 2]},
+                            {"predict_ms", t_pred[t_pred.size() / 2]},
+                            {"baseline_dense_update_ms", dense_ms},
+                            {"speedup_vs_dense", dense_ms / t_upd[t_upd.size() / 2]},
+                            {"check", Pj(0, 0)}};
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
+void Add(CommandContext& ctx) {
+  CLI::App* bench = ctx.Group("bench", kBenchDescription);
+  auto p = std::make_shared<PsmArgs>();
+  CLI::App* psm = bench->add_subcommand("psm", "Polar Scan Matching speed and accuracy vs ICP");
+  psm->add_option("--pairs", p->pairs, "simulated scan pairs")->capture_default_str();
+  psm->add_option("--seed", p->seed, "seed")->capture_default_str();
+  psm->add_flag("--json", p->json, "pretty-print the JSON");
+  ctx.OnRun(psm, [p] { return RunPsm(*p); });
+  auto e = std::make_shared<EkfArgs>();
+  CLI::App* ekf = bench->add_subcommand("ekf", "EKF SLAM update time vs a dense textbook update");
+  ekf->add_option("--landmarks", e->landmarks, "reference scans in the state")->capture_default_str();
+  ekf->add_option("--updates", e->updates, "timed updates")->capture_default_str();
+  ekf->add_flag("--json", e->json, "pretty-print the JSON");
+  ctx.OnRun(ekf, [e] { return RunEkf(*e); });
+}
+
+OMNIMERGE_COMMAND(bench_slam, Add);
+
+}  // namespace
+}  // namespace omnimerge::app

@@ -1,0 +1,183 @@
+// omnimerge slam --log FILE --out DIR: EKF SLAM (optionally the pose-graph
+// back end) over a recorded run; writes trajectory.txt, map.png, result.json.
+// omnimerge eval relations --log FILE --relations FILE [--json]: the
+// Kümmerle et al. 2009 relations metric of that trajectory.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app/command.h"
+#include "app/log_tools.h"
+#include "nav/slam/ekf_slam.h"
+#include "nav/slam/pose_graph.h"
+#include "nav/slam/trajectory.h"
+#include "robot/file_io.h"
+
+namespace omnimerge::app {
+namespace {
+
+inline constexpr int kSlamResultVersion = 1;
+
+struct SlamArgs {
+  std::string log, out, relations, backend = "ekf";
+  bool json = false;
+  double max_range_m = 30.0;
+};
+
+struct SlamRun {
+  std::unique_ptr<nav::EkfSlam> slam;
+  std::vector<nav::TimedPose> poses;
+  nlohmann::json info;
+};
+
+Result<SlamRun> RunSlam(const SlamArgs& a) {
+  if (a.backend != "ekf" && a.backend != "graph") {
+    return InvalidArgument("--backend must be ekf or graph, got '" + a.backend + "'");
+  }
+  nav::EkfSlamOptions o;
+  o.prep.max_range_m = a.max_range_m;
+  o.keep_scans = a.backend == "graph";
+  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
+  SlamRun run;
+  run.slam = std::make_unique<nav::EkfSlam>(std::move(slam));
+  OM_ASSIGN_OR_RETURN(std::unique_ptr<Robot> robot, OpenRecordedRun(a.log));
+  const auto t0 = std::chrono::steady_clock::now();
+  OM_RETURN_IF_ERROR(ReplayAll(*robot, *run.slam));
+  const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
+  for (const nav::ScanNode& n : run.slam->nodes()) run.poses.push_back({n.stamp.seconds(), n.X_MB});
+  const nav::EkfSlamStats& st = run.slam->stats();
+  run.info = {{"backend", a.backend},
+              {"scans", st.scans},
+              {"scans_ignored", st.scans_ignored},
+              {"odometry", st.odometry},
+              {"reference_scans", run.slam->landmarks()},
+              {"matches_tried", st.matches_tried},
+              {"matches_ok", st.matches_ok},
+              {"matches_gated", st.matches_gated},
+              {"match_failures", st.match_failures},
+              {"ekf_seconds", ekf_s}};
+  if (a.backend == "graph") {
+    const auto t1 = std::chrono::steady_clock::now();
+    OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g, nav::OptimizePoseGraph(*run.slam));
+    run.poses = g.poses;
+    run.info["graph"] = {
+        {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
+        {"consecutive_edges", g.consecutive_edges}, {"loop_edges", g.loop_edges},
+        {"loop_candidates", g.loop_candidates}, {"final_cost", g.final_cost},
+        {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
+  }
+  return run;
+}
+
+// Map picture: every reference scan's points at its pose (interpolated from
+// the trajectory for the graph back end), the trajectory in red.
+Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
+  std::vector<Point2> pts;
+  const auto& nodes = run.slam->nodes();
+  for (const nav::ReferenceScan& r : run.slam->references()) {
+    if (r.node < 0 || r.node >= static_cast<int>(run.poses.size())) continue;
+    const Pose2 X_MS = run.poses[r.node].pose * r.scan.X_BS;
+    for (const Point2& p : r.scan.Points()) pts.push_back(X_MS * p);
+  }
+  (void)nodes;
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  auto grow = [&](const Point2& p) {
+    x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
+    x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+  };
+  for (const auto& p : pts) grow(p);
+  for (const auto& p : run.poses) grow({p.pose.x, p.pose.y});
+  const double res = std::max(0.05, std::max(x1 - x0, y1 - y0) / 3000);
+  const int w = static_cast<int>((x1 - x0) / res) + 21, h = static_cast<int>((y1 - y0) / res) + 21;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto px = [&](double x, double y) {
+    return cv::Point(static_cast<int>((x - x0) / res) + 10, static_cast<int>((y1 - y) / res) + 10);
+  };
+  for (const auto& p : pts) {
+    const cv::Point q = px(p.x, p.y);
+    if (q.x >= 0 && q.y >= 0 && q.x < w && q.y < h) img.at<cv::Vec3b>(q) = cv::Vec3b(0, 0, 0);
+  }
+  for (size_t i = 1; i < run.poses.size(); ++i) {
+    cv::line(img, px(run.poses[i - 1].pose.x, run.poses[i - 1].pose.y),
+             px(run.poses[i].pose.x, run.poses[i].pose.y), cv::Scalar(40, 40, 220), 1, cv::LINE_AA);
+  }
+  std::vector<uint8_t> png;
+  if (!cv::imencode(".png", img, png)) return Internal("cannot encode the map PNG");
+  return png;
+}
+
+Status RunSlamCommand(const SlamArgs& a) {
+  OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) return IoError("cannot create '" + a.out + "': " + ec.message());
+  const std::string dir = a.out + "/";
+  OM_RETURN_IF_ERROR(WriteFileAtomically(dir + "trajectory.txt", nav::FormatTrajectory(run.poses)));
+  OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawMap(run));
+  OM_RETURN_IF_ERROR(WriteFileAtomically(dir + "map.png", png));
+  nlohmann::json j = run.info;
+  j["version"] = kSlamResultVersion;
+  j["log"] = a.log;
+  const Pose2 last = run.poses.back().pose;
+  j["final_pose"] = {last.x, last.y, last.theta};
+  j["trajectory"] = "trajectory.txt";
+  j["map"] = "map.png";
+  OM_RETURN_IF_ERROR(WriteFileAtomically(dir + "result.json", j.dump(2) + "\n"));
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
+Status RunRelations(const SlamArgs& a) {
+  OM_ASSIGN_OR_RETURN(std::vector<nav::Relation> rel, nav::ReadRelations(a.relations));
+  OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
+  OM_ASSIGN_OR_RETURN(nav::RelationsError e, nav::EvaluateRelations(run.poses, rel));
+  nlohmann::json j = {{"version", kSlamResultVersion},
+                      {"log", a.log},
+                      {"relations_file", a.relations},
+                      {"backend", a.backend},
+                      {"relations", e.relations},
+                      {"skipped", e.skipped},
+                      {"translational_error_mean", e.translational_error_mean},
+                      {"translational_error_std", e.translational_error_std},
+                      {"rotational_error_mean_deg", e.rotational_error_mean_deg},
+                      {"rotational_error_std_deg", e.rotational_error_std_deg},
+                      {"translational_error_max", e.translational_error_max},
+                      {"translational_error_sq_mean", e.translational_error_sq_mean},
+                      {"run", run.info}};
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
+void Add(CommandContext& ctx) {
+  auto a = std::make_shared<SlamArgs>();
+  CLI::App* cmd = ctx.root.add_subcommand("slam", "EKF SLAM over reference scans (PSM) on a recorded run");
+  cmd->add_option("--log", a->log, "omnimerge or CARMEN log")->required();
+  cmd->add_option("--out", a->out, "output folder")->required();
+  cmd->add_option("--backend", a->backend, "ekf | graph")->capture_default_str();
+  cmd->add_option("--max-range", a->max_range_m, "m, range gate")->capture_default_str();
+  cmd->add_flag("--json", a->json, "pretty-print the result");
+  ctx.OnRun(cmd, [a] { return RunSlamCommand(*a); });
+
+  auto b = std::make_shared<SlamArgs>();
+  CLI::App* rel = ctx.Group("eval", "Evaluate against reference data")
+                      ->add_subcommand("relations", "Kümmerle et al. 2009 relations metric of SLAM on a log");
+  rel->add_option("--log", b->log, "omnimerge or CARMEN log")->required();
+  rel->add_option("--relations", b->relations, "relations file (t1 t2 dx dy dz roll pitch yaw)")
+      ->required();
+  rel->add_option("--backend", b->backend, "ekf | graph")->capture_default_str();
+  rel->add_option("--max-range", b->max_range_m, "m, range gate")->capture_default_str();
+  rel->add_flag("--json", b->json, "pretty-print the JSON");
+  ctx.OnRun(rel, [b] { return RunRelations(*b); });
+}
+
+OMNIMERGE_COMMAND(slam, Add);
+
+}  // namespace
+}  // namespace omnimerge::app
