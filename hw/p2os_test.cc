@@ -197,6 +197,10 @@ class P2osBaseTest : public ::testing::Test {
     base_->Start();
     ASSERT_TRUE(WaitOdometry(3));
   }
+  void TearDown() override {  // the thread writes into odo_: stop it first
+    base_->Shutdown();
+    emu_->Shutdown();
+  }
   bool WaitOdometry(size_t n, double timeout_s = 5) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < end) {
