@@ -27,19 +27,35 @@ VelocityCommand RouteDriver::Command(const Pose2& X_WB, double front_clearance_m
   while (next_ < route_.size() &&
          std::hypot(route_[next_].x - X_WB.x, route_[next_].y - X_WB.y) < o_.waypoint_radius_m) {
     ++next_;
+    best_distance_ = 1e18;
+    calls_without_progress_ = 0;
   }
   if (next_ >= route_.size()) return cmd;
-  // Lookahead point: along the segment towards the next waypoint.
+  // Give up on a waypoint the robot cannot get closer to (blocked).
+  const double d = std::hypot(route_[next_].x - X_WB.x, route_[next_].y - X_WB.y);
+  if (d < best_distance_ - 0.1) {
+    best_distance_ = d;
+    calls_without_progress_ = 0;
+  } else if (++calls_without_progress_ > o_.give_up_calls) {
+    ++next_;
+    ++skipped_;
+    best_distance_ = 1e18;
+    calls_without_progress_ = 0;
+    if (next_ >= route_.size()) return cmd;
+  }
   const Point2 target = route_[next_];
   const Pose2 X_BW = X_WB.Inverse();
   const Point2 t_B = X_BW * target;
   const double heading_error = std::atan2(t_B.y, t_B.x);
   const double dist = std::hypot(t_B.x, t_B.y);
-  if (std::abs(heading_error) > 0.8 || front_clearance_m < o_.stop_distance_m) {
-    // Turn in place towards the target (or away from the obstacle).
-    cmd.angular_radps = std::copysign(o_.max_angular_radps * 0.6,
-                                      front_clearance_m < o_.stop_distance_m && std::abs(heading_error) < 0.8
-                                          ? 1.0 : heading_error);
+  if (front_clearance_m < o_.stop_distance_m) {
+    // Blocked: back off slowly while turning towards the target.
+    cmd.linear_mps = 0.0;
+    cmd.angular_radps = std::copysign(o_.max_angular_radps * 0.5, heading_error);
+    return cmd;
+  }
+  if (std::abs(heading_error) > 0.8) {
+    cmd.angular_radps = std::copysign(o_.max_angular_radps * 0.6, heading_error);
     return cmd;
   }
   const double l = std::max(o_.lookahead_m, 1e-3);

@@ -16,6 +16,7 @@ struct RouteDriverOptions {
   double waypoint_radius_m = 0.3;   // m, a waypoint counts as reached within this
   double max_angular_radps = 1.2;   // rad/s
   double stop_distance_m = 0.35;    // m, front clearance below which the robot turns in place
+  int give_up_calls = 150;          // commands without 0.1 m of progress before a waypoint is skipped
 };
 
 class RouteDriver {
@@ -34,6 +35,12 @@ class RouteDriver {
   bool loop_;
   RouteDriverOptions o_;
   size_t next_ = 0;
+  double best_distance_ = 1e18;  // m, closest approach to the current waypoint
+  int calls_without_progress_ = 0;
+  size_t skipped_ = 0;
+
+ public:
+  size_t skipped_waypoints() const { return skipped_; }
 };
 
 // Smallest finite range within +-half_width_rad of the laser's forward axis.

@@ -47,9 +47,15 @@ nlohmann::json EventJson(const JudgedEvent& e) {
                       {"gt_distance_m", e.gt_distance_m},
                       {"where", {e.where_W.x, e.where_W.y}}};
   if (!e.reason.empty()) j["reason"] = e.reason;
+  if (e.kind != "rejected") {
+    j["match_error_m"] = e.match_error_m;
+    j["match_error_deg"] = e.match_error_deg;
+  }
   if (e.kind == "merge") {
     j["transform_error_m"] = e.transform_error_m;
     j["transform_error_deg"] = e.transform_error_deg;
+    j["drift_m"] = e.drift_m;
+    j["drift_deg"] = e.drift_deg;
   }
   return j;
 }

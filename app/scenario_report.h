@@ -25,8 +25,12 @@ struct JudgedEvent {
   bool correct = false;        // ground truth within revisit_radius of the matched reference
   double gt_distance_m = 0;    // m, ground-truth distance to the matched reference
   Point2 where_W;              // m, robot ground truth when it happened
+  double match_error_m = 0;    // accepted: PSM relative pose vs the ground-truth one, m
+  double match_error_deg = 0;  // deg
   double transform_error_m = 0;    // merges: error of the merge transform, m
   double transform_error_deg = 0;  // merges: deg
+  double drift_m = 0;              // merges: error of the current reference's estimate then, m
+  double drift_deg = 0;            // merges: deg
   std::vector<double> posterior_all;  // merges: [new place, node 0, node 1, ...]
 };
 

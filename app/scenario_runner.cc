@@ -217,6 +217,21 @@ class Runner {
     OM_ASSIGN_OR_RETURN(RunOutput r, Drive(run, index, preload));
     OM_ASSIGN_OR_RETURN(nav::SavedMap map, r.mapper->Snapshot(run.name));
     map.ground_truth_X_WR = LandmarkTruth(r, preload);
+    {
+      std::vector<Point2> est, tru;
+      for (size_t i = 0; i < map.references.size(); ++i) {
+        est.push_back({map.references[i].X_MR.x, map.references[i].X_MR.y});
+        tru.push_back({(*map.ground_truth_X_WR)[i].x, (*map.ground_truth_X_WR)[i].y});
+      }
+      const Pose2 X_WM = AlignRigid(est, tru);
+      double sq = 0;
+      for (size_t i = 0; i < est.size(); ++i) {
+        const Point2 p = X_WM * est[i];
+        sq += (p.x - tru[i].x) * (p.x - tru[i].x) + (p.y - tru[i].y) * (p.y - tru[i].y);
+      }
+      spdlog::info("map '{}': {} references, RMS error {:.3f} m against ground truth", run.name,
+                   est.size(), est.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(est.size())));
+    }
     const std::string dir = o_.out_dir + "/maps";
     OM_RETURN_IF_ERROR(EnsureDirectory(dir));
     OM_RETURN_IF_ERROR(nav::SaveMap(map, dir + "/" + run.name + ".ommap"));
@@ -262,7 +277,9 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
     }
     X_W_loaded.push_back(AlignRigid(est, tru));
   }
-  Pose2 X_W_current = r.truth.poses.empty() ? Pose2{} : r.truth.poses.front().second;
+  // The merged state stays in the run's own frame (nav/merge/state_augmentation.h):
+  // the robot's start pose in W.
+  const Pose2 X_W_current = r.truth.poses.empty() ? Pose2{} : r.truth.poses.front().second;
   std::vector<bool> merged(preload.size(), false);
   std::vector<int> detected_at;  // references with an accepted event
   for (const nav::MapperEvent& e : r.mapper->events()) {
@@ -280,11 +297,18 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
     const Pose2 there = truth_of(e.map, e.matched);
     j.gt_distance_m = TranslationDistance(here, there);
     j.correct = j.gt_distance_m <= radius;
+    if (e.kind != nav::MapperEvent::Kind::kRejected && e.reference < static_cast<int>(gt.size())) {
+      const Pose2 truth_match = there.Between(gt[e.reference]);
+      j.match_error_m = TranslationDistance(truth_match, e.X_match);
+      j.match_error_deg = RotationDistance(truth_match, e.X_match) * 180 / std::numbers::pi;
+    }
     if (e.kind == nav::MapperEvent::Kind::kMerge) {
       const Pose2 truth_M2M1 = X_W_loaded[e.map].Inverse() * X_W_current;
       j.transform_error_m = TranslationDistance(truth_M2M1 * Pose2{}, e.X_M2M1 * Pose2{});
       j.transform_error_deg = RotationDistance(truth_M2M1, e.X_M2M1) * 180 / std::numbers::pi;
-      X_W_current = X_W_loaded[e.map];
+      const Pose2 truth_ref = X_W_current.Inverse() * gt[e.reference];
+      j.drift_m = TranslationDistance(truth_ref, e.X_M1R);
+      j.drift_deg = RotationDistance(truth_ref, e.X_M1R) * 180 / std::numbers::pi;
       if (j.correct) merged[e.map] = true;
       rep.posterior_pictures.push_back(
           DrawPosterior(e.posterior_all, "posterior at the merge with '" + j.map + "'"));

@@ -1,6 +1,9 @@
 #include "nav/merge/online_mapper.h"
 
+#include <Eigen/Eigenvalues>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 
@@ -21,9 +24,11 @@ double Ms(Clock::time_point since) {
 }
 
 // Pose2 from a PSM relative heading guess.
-Pose2 HeadingGuess(int shift) { return {0, 0, RelativeHeadingRad(shift)}; }
+Pose2 HeadingGuess(int shift) { return {0, 0, PanoramaHeadingRad(shift)}; }
 
 }  // namespace
+
+double PanoramaHeadingRad(int shift) { return NormalizeAngle(-RelativeHeadingRad(shift)); }
 
 Status OnlineMapperOptions::Validate() const {
   if (!(reference_spacing_m > 0.05)) return InvalidArgument("reference_spacing_m must exceed 0.05 m");
@@ -32,6 +37,8 @@ Status OnlineMapperOptions::Validate() const {
   }
   if (!(max_image_age_s > 0)) return InvalidArgument("max_image_age_s must be positive");
   OM_RETURN_IF_ERROR(psm.Validate());
+  OM_RETURN_IF_ERROR(validation_psm.Validate());
+  if (merge_confirmations < 1) return InvalidArgument("merge_confirmations must be at least 1");
   OM_RETURN_IF_ERROR(filter.Validate());
   return panorama.Validate();
 }
@@ -81,6 +88,15 @@ struct OnlineMapper::Impl {
     size_t attempts_before;
   };
   std::optional<PendingLoop> pending_loop;
+  // Merge candidates awaiting confirmation: (loaded map, X_M2M1) of the
+  // previous reference's validated match, and how many agreed in a row.
+  struct MergeCandidate {
+    int map = -1;
+    Pose2 X_M2M1;
+    int agreeing = 0;
+    int reference = -1;
+  };
+  std::optional<MergeCandidate> candidate;
 
   std::vector<MapperEvent> events;
   std::map<std::string, int64_t> troubles;
@@ -90,7 +106,10 @@ struct OnlineMapper::Impl {
   void Trouble(const std::string& what) { ++troubles[what]; }
   void SyncLandmarks();
   void Recognise(int landmark, const OmniImage& image);
-  void TryLoopClosure(MapperEvent e);
+  void TryLoopClosure(MapperEvent e, int landmark);
+  // PSM of reference scan `cur` against `ref` from the place-recognition
+  // heading; sets e's kind to rejected (with the reason) when it fails.
+  std::optional<PsmMatch> Validate(const PolarScan& ref, const PolarScan& cur, MapperEvent* e);
   void TryMerge(MapperEvent e, int landmark);
   Result<PanoramaUnwarper*> Unwarper(const OmniImage& image);
 };
@@ -182,7 +201,7 @@ void OnlineMapper::Impl::Recognise(int k, const OmniImage& image) {
     e.map = -1;
     e.matched = node_landmark[j];
     e.kind = MapperEvent::Kind::kLoopClosure;
-    TryLoopClosure(std::move(e));
+    TryLoopClosure(std::move(e), k);
   } else {
     e.map = node_map[j];
     e.matched = node_local[j];
@@ -190,33 +209,78 @@ void OnlineMapper::Impl::Recognise(int k, const OmniImage& image) {
   }
 }
 
-void OnlineMapper::Impl::TryLoopClosure(MapperEvent e) {
+std::optional<PsmMatch> OnlineMapper::Impl::Validate(const PolarScan& ref, const PolarScan& cur,
+                                                     MapperEvent* e) {
+  const PolarScanMatcher psm(o.validation_psm);
+  PsmMatch m = psm.Match(ref, cur, HeadingGuess(e->shift));
+  if (m.ok() && m.corridor) {
+    // Unconstrained along the corridor: a revisit cannot be told from a
+    // place metres away (seed 000, section VII).
+    m.outcome = PsmOutcome::kPoorResidual;
+    m.why = "corridor-like scans do not fix the position along the corridor";
+  } else if (m.ok() && std::hypot(m.X_RC.x, m.X_RC.y) > o.max_revisit_m) {
+    m.outcome = PsmOutcome::kTooLargeCorrection;
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "not a revisit: the scans match %.2f m apart", std::hypot(m.X_RC.x, m.X_RC.y));
+    m.why = buf;
+  }
+  if (!m.ok()) {
+    e->kind = MapperEvent::Kind::kRejected;
+    e->reason = std::string(PsmOutcomeName(m.outcome)) + ": " + m.why;
+    events.push_back(*e);
+    return std::nullopt;
+  }
+  e->X_match = m.X_RC;
+  return m;
+}
+
+void OnlineMapper::Impl::TryLoopClosure(MapperEvent e, int k) {
   if (pending_loop) {
     Trouble("loop closure candidate dropped (another one pending)");
     return;
   }
-  ekf.AddLoopClosureCandidate(e.matched, RelativeHeadingRad(e.shift));
+  // A loop closure claims the two references are within max_revisit_m; the
+  // map must allow it: predicted separation within max_revisit_m plus 3 sigma
+  // of its uncertainty (so a drifted map can still close, an accurate one is
+  // not bent by an alias metres away).
+  {
+    const Eigen::MatrixXd P = ekf.covariance();
+    const int kj = 3 + 3 * e.matched, kk = 3 + 3 * k;
+    const Eigen::Matrix2d C = P.block<2, 2>(kk, kk) + P.block<2, 2>(kj, kj) -
+                              P.block<2, 2>(kk, kj) - P.block<2, 2>(kj, kk);
+    const double sigma = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(C)
+                                                     .eigenvalues().maxCoeff()));
+    const double predicted = TranslationDistance(ekf.landmark_pose(e.matched), ekf.landmark_pose(k));
+    if (predicted > o.max_revisit_m + 3 * sigma) {
+      e.kind = MapperEvent::Kind::kRejected;
+      char buf[128];
+      std::snprintf(buf, sizeof(buf), "map says the references are %.2f m apart (3 sigma %.2f m)",
+                    predicted, 3 * sigma);
+      e.reason = buf;
+      events.push_back(std::move(e));
+      return;
+    }
+  }
+  if (!Validate(ekf.references()[e.matched].scan, ekf.references()[k].scan, &e)) return;
+  ekf.AddLoopClosureCandidate(e.matched, PanoramaHeadingRad(e.shift));
   pending_loop = PendingLoop{std::move(e), ekf.loop_closures().size()};
 }
 
 void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
   LoadedSource& src = loaded[e.map];
-  const PolarScanMatcher psm(o.psm);
   const PolarScan& cur = ekf.references()[k].scan;
-  const PsmMatch m = psm.Match(src.polar[e.matched], cur, HeadingGuess(e.shift));
   if (o.measure_exhaustive) {
+    const PolarScanMatcher psm(o.validation_psm);
     const auto t0 = Clock::now();
     for (const PolarScan& ref : src.polar) (void)psm.Match(ref, cur, Pose2{});
     e.exhaustive_ms = Ms(t0);
   }
-  if (!m.ok()) {
-    e.kind = MapperEvent::Kind::kRejected;
-    e.reason = std::string(PsmOutcomeName(m.outcome)) + ": " + m.why;
-    events.push_back(std::move(e));
-    return;
-  }
+  const std::optional<PsmMatch> validated = Validate(src.polar[e.matched], cur, &e);
+  if (!validated) return;
+  const PsmMatch& m = *validated;
   const Eigen::MatrixXd P = ekf.covariance();
   const int ka = 3 + 3 * k;
+  const Pose2 L_a_estimate = ekf.landmark_pose(k);
   Result<MergePlan> plan = PlanMerge(src.state, e.matched, ekf.robot_pose(), ekf.landmark_pose(k),
                                      P.topLeftCorner<3, 3>(), P.block<3, 3>(ka, 0),
                                      P.block<3, 3>(ka, ka), m.X_RC, m.covariance);
@@ -226,6 +290,13 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
     events.push_back(std::move(e));
     return;
   }
+  // Confirmation: consecutive references must agree on the transform.
+  const bool agrees = candidate && candidate->map == e.map && candidate->reference < k && k - candidate->reference <= 2 &&
+                      TranslationDistance(candidate->X_M2M1, plan->X_M2M1) <= o.confirm_translation_m &&
+                      RotationDistance(candidate->X_M2M1, plan->X_M2M1) <= o.confirm_rotation_rad;
+  candidate = MergeCandidate{e.map, plan->X_M2M1, agrees ? candidate->agreeing + 1 : 1, k};
+  if (candidate->agreeing < o.merge_confirmations) return;
+  candidate.reset();
   SyncLandmarks();  // nothing new expected; keeps origins aligned with the EKF
   for (size_t i = 0; i < plan->H.size(); ++i) {
     const Eigen::Vector3d& H = plan->H[i];
@@ -246,6 +317,7 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
   e.kind = MapperEvent::Kind::kMerge;
   e.X_match = m.X_RC;
   e.X_M2M1 = plan->X_M2M1;
+  e.X_M1R = L_a_estimate;
   events.push_back(std::move(e));
 }
 
@@ -266,6 +338,7 @@ Result<std::unique_ptr<OnlineMapper>> OnlineMapper::Create(const RobotDescriptio
   eo.odometry.wheel_base_m = robot.base.wheel_base_m;
   eo.reference_spacing_m = options.reference_spacing_m;
   eo.psm = options.psm;
+  eo.loop_gate_chi2 = options.loop_gate_chi2;
   OM_ASSIGN_OR_RETURN(EkfSlam ekf, EkfSlam::Create(eo));
   auto impl = std::make_unique<Impl>(std::move(ekf));
   impl->robot = robot;

@@ -25,12 +25,41 @@
 
 namespace omnimerge::nav {
 
+// The heading of the current robot relative to the matched reference's robot
+// (X_RC.theta, rad) for a best place-recognition shift. nav/omni panoramas
+// run azimuth counter-clockwise with DEcreasing column, so a query shifted
+// left by s columns-of-10-degrees matches when the robot is turned +s * 10
+// degrees: the opposite sign of RelativeHeadingRad (written for panoramas
+// whose azimuth grows with the column). tests/place_heading_test.cc renders
+// both and checks.
+double PanoramaHeadingRad(int shift);
+
 struct OnlineMapperOptions {
   double reference_spacing_m = 0.7;   // m of travel between reference scans (seed 000)
   double accept_posterior = 0.5;      // a place hypothesis is acted on above this posterior
   double max_image_age_s = 1.0;       // s
   bool measure_exhaustive = true;     // time exhaustive PSM at each merge (seed 000 Fig. 12)
-  PsmOptions psm;
+  // EKF re-observation; stricter on overlap than the matcher's default, as a
+  // wrong re-observation is never undone.
+  PsmOptions psm = {.min_overlap = 0.4};
+  // PSM validating a place-recognition match, stricter than re-observation:
+  // a true revisit lies within 0.5 m of the reference (seed 001), so the
+  // match may not move far from the heading-only guess, and most of the two
+  // scans must overlap.
+  PsmOptions validation_psm = {.min_overlap = 0.5, .max_mean_residual_m = 0.05,
+                               .max_correction_m = 1.0};
+  // A validated match must put the current reference this close to the
+  // matched one (seed 001: a true revisit is within 0.5 m; 0.1 m slack for
+  // the match itself). Farther matches may be right geometrically, but they
+  // are not revisits of that node.
+  double max_revisit_m = 0.6;         // m
+  double loop_gate_chi2 = 30;         // EKF innovation gate for loop closures (3 dof)
+  // A merge needs this many consecutive references matched to the same
+  // loaded map with consistent transforms (the Bayes filter's belief alone
+  // can be fooled by perceptual aliasing; one more reference costs 0.7 m).
+  int merge_confirmations = 2;
+  double confirm_translation_m = 0.3;  // m, agreement of the X_M2M1 estimates
+  double confirm_rotation_rad = 0.1;   // rad
   PlaceFilterOptions filter = {.exclude_recent = 5};
   PanoramaOptions panorama;
 
@@ -49,6 +78,7 @@ struct MapperEvent {
   std::string reason;        // rejected: why PSM refused
   Pose2 X_match;             // PSM: current reference in the matched reference's frame
   Pose2 X_M2M1;              // merges: the current map's frame in the loaded map's frame
+  Pose2 X_M1R;               // merges: the current reference's estimate then (current frame)
   std::vector<double> posterior_all;  // [new place, node 0, ...] when the decision was made
   double query_ms = 0;       // ms, place-recognition query + filter for this reference
   double exhaustive_ms = 0;  // ms, merges: PSM against every reference of that map
