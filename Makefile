@@ -42,7 +42,7 @@ test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS) --timeout 900 $(CTEST_FLAGS)
 
 run: build
-	$(OMNIMERGE) demo --out out/demo
+	$(OMNIMERGE) run scenarios/seed000-exp3.yaml --out out/seed000-exp3
 
 bench: build
 	$(OMNIMERGE) --help >/dev/null

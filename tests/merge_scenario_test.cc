@@ -1,0 +1,57 @@
+// Online map merging end to end (seed 000, first experiment): a partial map
+// of lab G15 is built by an earlier run, the robot restarts at a random place
+// in G15 and must merge with it once, correctly, with an accurate transform.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <fstream>
+
+#include "app/scenario_runner.h"
+#include "nav/map/saved_map.h"
+
+namespace omnimerge::app {
+namespace {
+
+TEST(MergeScenario, PartialMapOfG15MergesOnceAndAccurately) {
+  const std::string root = OMNIMERGE_SOURCE_DIR;
+  auto scenario = LoadScenario(root + "/scenarios/seed000-exp1.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  RunScenarioOptions o;
+  o.out_dir = testing::TempDir() + "/merge_scenario";
+  o.scenario_dir = root + "/scenarios";
+  auto report = RunScenario(*scenario, o);
+  if (!report.ok() && report.status().code() == StatusCode::kUnavailable) {
+    GTEST_SKIP() << "no EGL here: " << report.status().message();
+  }
+  ASSERT_TRUE(report.ok()) << report.status().message();
+  EXPECT_EQ(report->Count("merge", true), 1);
+  EXPECT_EQ(report->Count("merge", false), 0);
+  EXPECT_EQ(report->Count("loop_closure", false), 0);
+  EXPECT_TRUE(report->reachable_maps_missed.empty());
+  for (const JudgedEvent& e : report->events) {
+    if (e.kind != "merge") continue;
+    // PSM's own target is 2 cm / 0.5 degrees per match; the merge transform
+    // carries that error to the far end of the map (about 10 m): 0.1 m, 1 deg.
+    EXPECT_LT(e.transform_error_m, 0.1);
+    EXPECT_LT(e.transform_error_deg, 1.0);
+  }
+  // The merged map is consistent with ground truth (Birk & Carpin omega near 1
+  // for centimetre-level pose errors at 5 cm cells).
+  EXPECT_LT(report->map_rms_error_m, 0.05);
+  EXPECT_GT(report->acceptance_index, 0.97);
+  // What it wrote: a result file with the documented fields, the saved map of
+  // the earlier run (reloadable), and the report.
+  std::ifstream in(o.out_dir + "/result.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  for (const char* k : {"loop_closures", "false_loop_closures", "merges", "false_merges", "missed_merges"}) {
+    EXPECT_TRUE(j.at(k).is_number_integer()) << k;
+  }
+  EXPECT_TRUE(j.at("wall_seconds").is_number_float());
+  EXPECT_EQ(j.at("merges"), 1);
+  EXPECT_TRUE(nav::LoadMap(o.out_dir + "/maps/G15-partial.ommap").ok());
+  EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/report.html"));
+}
+
+}  // namespace
+}  // namespace omnimerge::app
