@@ -23,6 +23,10 @@ endif
 
 OMNIMERGE := $(BUILD_DIR)/bin/omnimerge
 
+# ccache (when installed) shares objects between clones of the tree.
+export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
+
 .PHONY: all deps configure build test run bench clean
 
 all: build

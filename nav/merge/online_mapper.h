@@ -49,10 +49,10 @@ struct OnlineMapperOptions {
   PsmOptions validation_psm = {.min_overlap = 0.5, .max_mean_residual_m = 0.05,
                                .max_correction_m = 1.0};
   // A validated match must put the current reference this close to the
-  // matched one (seed 001: a true revisit is within 0.5 m; 0.1 m slack for
-  // the match itself). Farther matches may be right geometrically, but they
-  // are not revisits of that node.
-  double max_revisit_m = 0.6;         // m
+  // matched one (seed 001: a true revisit is within 0.5 m; 0.05 m kept for
+  // the match's own error). Farther matches may be right geometrically, but
+  // they are not revisits of that node; the next reference tries again.
+  double max_revisit_m = 0.45;        // m
   double loop_gate_chi2 = 30;         // EKF innovation gate for loop closures (3 dof)
   // A merge needs this many consecutive references matched to the same
   // loaded map with consistent transforms (the Bayes filter's belief alone
