@@ -56,8 +56,9 @@ struct OnlineMapperOptions {
   double loop_gate_chi2 = 30;         // EKF innovation gate for loop closures (3 dof)
   // A merge needs this many consecutive references matched to the same
   // loaded map with consistent transforms (the Bayes filter's belief alone
-  // can be fooled by perceptual aliasing; one more reference costs 0.7 m).
-  int merge_confirmations = 2;
+  // can be fooled by perceptual aliasing, e.g. the regular rows of bench legs
+  // in G15; each further reference costs 0.7 m of travel).
+  int merge_confirmations = 3;
   double confirm_translation_m = 0.3;  // m, agreement of the X_M2M1 estimates
   double confirm_rotation_rad = 0.1;   // rad
   PlaceFilterOptions filter = {.exclude_recent = 5};
