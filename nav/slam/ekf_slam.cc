@@ -1,5 +1,7 @@
 #include "nav/slam/ekf_slam.h"
 
+#include "nav/merge/state_augmentation.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -214,16 +216,10 @@ int EkfSlam::AppendLandmark(const Pose2& z, const Eigen::Matrix3d& R, ReferenceS
   const int i = landmarks();
   const int k = n_;
   Reserve(n_ + 3);
-  const double th = x_(0), c = std::cos(th), s = std::sin(th);
-  // L = X_v (+) z; D_L = dL / d(theta, x, y), Dz = dL / dz.
-  Eigen::Matrix3d D, Dz;
-  D << -s * z.x - c * z.y, 1, 0,  //
-      c * z.x - s * z.y, 0, 1,    //
-      1, 0, 0;
-  Dz << c, -s, 0, s, c, 0, 0, 0, 1;
-  x_(k) = x_(1) + c * z.x - s * z.y;
-  x_(k + 1) = x_(2) + s * z.x + c * z.y;
-  x_(k + 2) = NormalizeAngle(th + z.theta);
+  // L = X_v (+) z; D_L = dL / d(theta, x, y), Dz = dL / dz (nav/merge/state_augmentation.h).
+  const Eigen::Vector3d x_v = x_.head<3>(), H(z.x, z.y, z.theta);
+  const Eigen::Matrix3d D = InitJacobianRobot(x_v, H), Dz = InitJacobianMeasurement(x_v, H);
+  x_.segment<3>(k) = InitLandmark(x_v, H);
   // Eq. (15): cross terms D_L P_xv*, Eq. (17): the new block.
   P_.block(k, 0, 3, n_) = D * P_.block(0, 0, 3, n_);
   P_.block(0, k, n_, 3) = P_.block(k, 0, 3, n_).transpose();
