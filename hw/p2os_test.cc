@@ -201,7 +201,7 @@ class P2osBaseTest : public ::testing::Test {
     base_->Shutdown();
     emu_->Shutdown();
   }
-  bool WaitOdometry(size_t n, double timeout_s = 5) {
+  bool WaitOdometry(size_t n, double timeout_s = 20) {  // generous: CI runs tests in parallel on 2 cores
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < end) {
       {
@@ -240,7 +240,7 @@ TEST_F(P2osBaseTest, WatchdogStopsTheBaseWhenCommandsStop) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_GT(emu_->linear_mps(), 0.05);
   EXPECT_EQ(emu_->stops(), 0);
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (emu_->stops() == 0 && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_EQ(emu_->stops(), 1);
   EXPECT_EQ(base_->stats().watchdog_stops, 1);

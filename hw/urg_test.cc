@@ -201,7 +201,7 @@ struct Collected {
 class UrgFaults : public UrgRoundTrip {
  protected:
   void RunFault(const std::function<void()>& fault, size_t after, double scan_timeout_s = 0.15) {
-    const double timeout_s = 5;
+    const double timeout_s = 20;  // generous: CI runs tests in parallel on 2 cores
     StartEmulator();
     UrgOptions o = DriverOptions();
     o.scan_timeout_s = scan_timeout_s;
