@@ -88,6 +88,18 @@ Pose2 AlignRigid(const std::vector<Point2>& est, const std::vector<Point2>& gt) 
   return {mg.x - (c * me.x - s * me.y), mg.y - (s * me.x + c * me.y), th};
 }
 
+// RMS distance (m) between X_WM * est[i] and gt[i] for the aligning X_WM.
+double AlignedRms(const std::vector<Point2>& est, const std::vector<Point2>& gt, Pose2* X_WM_out = nullptr) {
+  const Pose2 X_WM = AlignRigid(est, gt);
+  if (X_WM_out) *X_WM_out = X_WM;
+  double sq = 0;
+  for (size_t i = 0; i < est.size(); ++i) {
+    const Point2 p = X_WM * est[i];
+    sq += (p.x - gt[i].x) * (p.x - gt[i].x) + (p.y - gt[i].y) * (p.y - gt[i].y);
+  }
+  return est.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(est.size()));
+}
+
 // Ground-truth trajectory of a run, for lookups by time.
 struct Trajectory {
   std::vector<std::pair<Time, Pose2>> poses;
@@ -223,14 +235,8 @@ class Runner {
         est.push_back({map.references[i].X_MR.x, map.references[i].X_MR.y});
         tru.push_back({(*map.ground_truth_X_WR)[i].x, (*map.ground_truth_X_WR)[i].y});
       }
-      const Pose2 X_WM = AlignRigid(est, tru);
-      double sq = 0;
-      for (size_t i = 0; i < est.size(); ++i) {
-        const Point2 p = X_WM * est[i];
-        sq += (p.x - tru[i].x) * (p.x - tru[i].x) + (p.y - tru[i].y) * (p.y - tru[i].y);
-      }
       spdlog::info("map '{}': {} references, RMS error {:.3f} m against ground truth", run.name,
-                   est.size(), est.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(est.size())));
+                   est.size(), AlignedRms(est, tru));
     }
     const std::string dir = o_.out_dir + "/maps";
     OM_RETURN_IF_ERROR(EnsureDirectory(dir));
@@ -358,11 +364,9 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
     est.push_back({final_map.references[i].X_MR.x, final_map.references[i].X_MR.y});
     tru.push_back({gt[i].x, gt[i].y});
   }
-  const Pose2 X_WM = AlignRigid(est, tru);
-  double sq = 0;
+  Pose2 X_WM;
+  rep.map_rms_error_m = AlignedRms(est, tru, &X_WM);
   for (size_t i = 0; i < est.size(); ++i) {
-    const Point2 p = X_WM * est[i];
-    sq += (p.x - tru[i].x) * (p.x - tru[i].x) + (p.y - tru[i].y) * (p.y - tru[i].y);
     for (const LaserScan& s : final_map.references[i].scans) {
       est_poses.push_back(X_WM * final_map.references[i].X_MR);
       gt_poses.push_back(gt[i]);
@@ -370,7 +374,6 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
     }
   }
   rep.references = static_cast<int>(est.size());
-  rep.map_rms_error_m = est.empty() ? 0 : std::sqrt(sq / static_cast<double>(est.size()));
   const nav::GridOptions go;
   const nav::OccupancyGrid est_grid = nav::OccupancyGrid::FromScans(est_poses, scans, go);
   const nav::OccupancyGrid gt_grid = nav::OccupancyGrid::FromScans(gt_poses, scans, go);

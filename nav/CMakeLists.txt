@@ -4,6 +4,4 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Ceres REQUIRED)
-find_package(Boost REQUIRED)
-omnimerge_layer(NAME nav LIBS omnimerge::robot Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres
-                Boost::headers)
+omnimerge_layer(NAME nav LIBS omnimerge::robot Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres)

@@ -55,7 +55,6 @@ struct LoadedSource {
 struct OnlineMapper::Impl {
   explicit Impl(EkfSlam e) : ekf(std::move(e)) {}
 
-  RobotDescription robot;
   OnlineMapperOptions o;
   EkfSlam ekf;
   PlaceGraph graph;
@@ -341,7 +340,6 @@ Result<std::unique_ptr<OnlineMapper>> OnlineMapper::Create(const RobotDescriptio
   eo.loop_gate_chi2 = options.loop_gate_chi2;
   OM_ASSIGN_OR_RETURN(EkfSlam ekf, EkfSlam::Create(eo));
   auto impl = std::make_unique<Impl>(std::move(ekf));
-  impl->robot = robot;
   impl->o = options;
   impl->filter = std::make_unique<PlaceFilter>(options.filter, &impl->graph);
   return std::unique_ptr<OnlineMapper>(new OnlineMapper(std::move(impl)));
