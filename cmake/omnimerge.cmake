@@ -36,10 +36,16 @@ function(omnimerge_tests)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   omnimerge_path_definitions(${T_NAME})
+  # Device tests talk to emulator threads over pseudo-terminals with timeouts:
+  # they run alone, not beside CPU-heavy tests.
+  set(serial FALSE)
+  if(T_NAME MATCHES "^hw_")
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${T_NAME}
     WORKING_DIRECTORY "${CMAKE_BINARY_DIR}"
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${labels}" TIMEOUT 600)
+    PROPERTIES LABELS "${labels}" TIMEOUT 600 RUN_SERIAL ${serial})
 endfunction()
 
 function(omnimerge_layer)

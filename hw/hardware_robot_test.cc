@@ -90,9 +90,9 @@ TEST(HardwareRobot, RunsFromAYamlFileAgainstEmulators) {
   WriteCalibration(d / "cal.yaml");
   std::ofstream(d / "robot.yaml") <<
       "version: 1\nname: test-p3dx\nlatency: 0.1\n"
-      "base:\n  p2os: {port: p3dx, bauds: [9600], reply_timeout: 0.1, watchdog: 0.3}\n"
+      "base:\n  p2os: {port: p3dx, bauds: [9600], reply_timeout: 0.5, watchdog: 0.3}\n"
       "lasers:\n  - {id: laser_front, pose: [0.17, 0, 0], height: 0.3,\n"
-      "     urg: {port: urg0, reply_timeout: 0.2}}\n"
+      "     urg: {port: urg0, reply_timeout: 1.0}}\n"
       "cameras:\n  - {id: omnicam, pose: [0, 0, 0], height: 0.75,\n"
       "     camera: {source: frames, calibration: cal.yaml, fps: 10}}\n";
   Result<HardwareConfig> cfg = LoadHardwareConfig((d / "robot.yaml").string());

@@ -92,8 +92,10 @@ P2osOptions DriverOptions(const std::string& port) {
   P2osOptions o;
   o.port = port;
   o.bauds = {9600, 115200};
-  o.reply_timeout_s = 0.1;
-  o.sip_timeout_s = 0.25;
+  // Short enough to keep the fault tests quick, long enough for a CI machine
+  // whose two cores are busy with other tests.
+  o.reply_timeout_s = 0.5;
+  o.sip_timeout_s = 1.0;
   o.reconnect_period_s = 0.05;
   o.watchdog_s = 0.2;
   o.pulse_period_s = 0.1;
@@ -279,7 +281,7 @@ TEST_F(P2osBaseTest, SplitWritesChangeNothing) {
 }
 
 TEST_F(P2osBaseTest, StallIsReportedAndTheSessionRestarts) {
-  emu_->Stall(Duration::FromMilliseconds(500));
+  emu_->Stall(Duration::FromMilliseconds(2500));  // > sip_timeout_s
   ExpectRecovered(5);
   EXPECT_GE(base_->health().dead_reports, 1);
   EXPECT_GE(base_->stats().connects, 2);

@@ -111,8 +111,9 @@ class UrgRoundTrip : public ::testing::Test {
     UrgOptions o;
     o.port = emu_->device_path();
     o.X_BL = {0.17, 0.0, 0.0};
-    o.reply_timeout_s = 0.2;
-    o.scan_timeout_s = 0.15;
+    // Long enough for a CI machine whose two cores are busy with other tests.
+    o.reply_timeout_s = 1.0;
+    o.scan_timeout_s = 1.0;
     o.reconnect_period_s = 0.05;
     return o;
   }
@@ -200,7 +201,7 @@ struct Collected {
 
 class UrgFaults : public UrgRoundTrip {
  protected:
-  void RunFault(const std::function<void()>& fault, size_t after, double scan_timeout_s = 0.15) {
+  void RunFault(const std::function<void()>& fault, size_t after, double scan_timeout_s = 1.0) {
     const double timeout_s = 20;  // generous: CI runs tests in parallel on 2 cores
     StartEmulator();
     UrgOptions o = DriverOptions();
@@ -278,13 +279,13 @@ TEST_F(UrgFaults, SplitWritesChangeNothing) {
   // Byte-by-byte delivery slows the emulator below its scan rate on a loaded
   // machine, so the dead-device timeout is relaxed here: what is tested is
   // reassembly of fragments, which must lose nothing.
-  RunFault([&] { emu_->SetSplitWrites(true); }, 6, 2.0);
+  RunFault([&] { emu_->SetSplitWrites(true); }, 6, 3.0);
   EXPECT_EQ(stats_.corrupted, 0) << stats_.last_error;
   EXPECT_EQ(health_.dead_reports, 0);
 }
 
 TEST_F(UrgFaults, StallIsReportedAndTheSessionRestarts) {
-  RunFault([&] { emu_->Stall(Duration::FromMilliseconds(400)); }, 5);
+  RunFault([&] { emu_->Stall(Duration::FromMilliseconds(2500)); }, 5);  // > scan_timeout_s
   EXPECT_GE(health_.dead_reports, 1);
   EXPECT_GE(stats_.connects, 2);
 }
