@@ -367,13 +367,16 @@ Status OnlineMapper::AddLoadedMap(const SavedMap& map) {
   OM_ASSIGN_OR_RETURN(SignatureDatabase db,
                       SignatureDatabase::Deserialize(map.place_database, "map '" + map.name + "'"));
   src.node_of_reference.assign(n, -1);
-  const int map_index = static_cast<int>(m.loaded.size());
-  for (size_t e = 0; e < db.size(); ++e) {
+  for (size_t e = 0; e < db.size(); ++e) {  // check everything before changing anything
     const int64_t ref = db.label(static_cast<int>(e));
     if (ref < 0 || ref >= n) {
       return DataLoss("map '" + map.name + "': place database entry " + std::to_string(e) +
                       " names reference " + std::to_string(ref) + " of " + std::to_string(n));
     }
+  }
+  const int map_index = static_cast<int>(m.loaded.size());
+  for (size_t e = 0; e < db.size(); ++e) {
+    const int64_t ref = db.label(static_cast<int>(e));
     const int g = m.graph.AddNode();
     m.node_map.push_back(map_index);
     m.node_local.push_back(static_cast<int>(ref));
