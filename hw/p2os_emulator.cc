@@ -32,31 +32,12 @@ Result<std::unique_ptr<P2osEmulator>> P2osEmulator::Start(P2osEmulatorOptions op
 }
 
 P2osEmulator::P2osEmulator(P2osEmulatorOptions options, std::unique_ptr<PtyDevice> pty)
-    : options_(std::move(options)), pty_(std::move(pty)), rng_(options_.seed),
+    : EmulatedDevice(std::move(pty)), options_(std::move(options)), rng_(options_.seed),
       max_v_(options_.max_linear_mps), max_w_(options_.max_angular_radps),
       acc_v_(options_.linear_accel_mps2), acc_w_(options_.angular_accel_radps2) {}
 
 P2osEmulator::~P2osEmulator() { Shutdown(); }
 
-void P2osEmulator::Shutdown() {
-  stop_ = true;
-  if (thread_.joinable()) thread_.join();
-}
-
-std::string P2osEmulator::device_path() const { return pty_->path(); }
-void P2osEmulator::CorruptChecksums(int n) { std::lock_guard<std::mutex> l(mu_); corrupt_ += n; }
-void P2osEmulator::DropBytes(int n) { std::lock_guard<std::mutex> l(mu_); drop_ += n; }
-void P2osEmulator::InjectGarbage(int n) { std::lock_guard<std::mutex> l(mu_); garbage_ += n; }
-void P2osEmulator::SetSplitWrites(bool on) { std::lock_guard<std::mutex> l(mu_); pty_->set_split_writes(on); }
-void P2osEmulator::Stall(Duration d) {
-  std::lock_guard<std::mutex> l(mu_);
-  stall_until_ = Clock::now() + std::chrono::nanoseconds(d.nanoseconds());
-}
-void P2osEmulator::Disconnect(Duration unplugged) {
-  std::lock_guard<std::mutex> l(mu_);
-  replug_pending_ = true;
-  replug_ = unplugged;
-}
 void P2osEmulator::SetStall(bool left, bool right) {
   std::lock_guard<std::mutex> l(mu_);
   stall_left_ = left;

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "hw/p2os_protocol.h"
+#include "hw/emulated_device.h"
 #include "hw/pty_device.h"
 #include "robot/pose2.h"
 #include "robot/status.h"
@@ -52,20 +53,12 @@ struct SentSip {
   bool faulty = false;
 };
 
-class P2osEmulator {
+class P2osEmulator : public EmulatedDevice {
  public:
   static Result<std::unique_ptr<P2osEmulator>> Start(P2osEmulatorOptions options);
-  ~P2osEmulator();
-  std::string device_path() const;
+  ~P2osEmulator() override;
 
-  void CorruptChecksums(int n);
-  void DropBytes(int n);
-  void InjectGarbage(int n);
-  void SetSplitWrites(bool on);
-  void Stall(Duration d);
-  void Disconnect(Duration unplugged = Duration::FromMilliseconds(50));
   void SetStall(bool left, bool right);  // wheel stall flags reported
-  void Shutdown();
 
   std::vector<SentSip> sent() const;
   bool open() const { return open_; }
@@ -85,14 +78,6 @@ class P2osEmulator {
   void SendSip();
 
   P2osEmulatorOptions options_;
-  std::unique_ptr<PtyDevice> pty_;
-  std::thread thread_;
-  std::atomic<bool> stop_{false};
-  mutable std::mutex mu_;
-  int corrupt_ = 0, drop_ = 0, garbage_ = 0;
-  std::chrono::steady_clock::time_point stall_until_{};
-  bool replug_pending_ = false;
-  Duration replug_;
   bool stall_left_ = false, stall_right_ = false;
   std::vector<SentSip> sent_;
   std::mt19937_64 rng_;

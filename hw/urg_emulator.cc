@@ -28,31 +28,10 @@ Result<std::unique_ptr<UrgEmulator>> UrgEmulator::Start(UrgEmulatorOptions optio
 }
 
 UrgEmulator::UrgEmulator(UrgEmulatorOptions options, ScanSource source, std::unique_ptr<PtyDevice> pty)
-    : options_(std::move(options)), source_(std::move(source)), pty_(std::move(pty)),
+    : EmulatedDevice(std::move(pty)), options_(std::move(options)), source_(std::move(source)),
       start_(Clock::now()), rng_(options_.seed), scip2_(options_.start_in_scip2) {}
 
 UrgEmulator::~UrgEmulator() { Shutdown(); }
-
-void UrgEmulator::Shutdown() {
-  stop_ = true;
-  if (thread_.joinable()) thread_.join();
-}
-
-std::string UrgEmulator::device_path() const { return pty_->path(); }
-
-void UrgEmulator::CorruptChecksums(int n) { std::lock_guard<std::mutex> l(mu_); corrupt_ += n; }
-void UrgEmulator::DropBytes(int n) { std::lock_guard<std::mutex> l(mu_); drop_ += n; }
-void UrgEmulator::InjectGarbage(int n) { std::lock_guard<std::mutex> l(mu_); garbage_ += n; }
-void UrgEmulator::SetSplitWrites(bool on) { std::lock_guard<std::mutex> l(mu_); pty_->set_split_writes(on); }
-void UrgEmulator::Stall(Duration d) {
-  std::lock_guard<std::mutex> l(mu_);
-  stall_until_ = Clock::now() + std::chrono::nanoseconds(d.nanoseconds());
-}
-void UrgEmulator::Disconnect(Duration unplugged) {
-  std::lock_guard<std::mutex> l(mu_);
-  replug_ = unplugged;
-  replug_pending_ = true;
-}
 
 std::vector<SentScan> UrgEmulator::sent() const {
   std::lock_guard<std::mutex> l(mu_);

@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "hw/emulated_device.h"
 #include "hw/pty_device.h"
 #include "hw/scip.h"
 #include "robot/status.h"
@@ -52,20 +53,10 @@ struct SentScan {
   bool faulty = false;                // a fault was injected into this reply
 };
 
-class UrgEmulator {
+class UrgEmulator : public EmulatedDevice {
  public:
   static Result<std::unique_ptr<UrgEmulator>> Start(UrgEmulatorOptions options, ScanSource source);
-  ~UrgEmulator();
-
-  std::string device_path() const;
-  // Faults (thread-safe); each applies to the next `n` scan replies.
-  void CorruptChecksums(int n);
-  void DropBytes(int n);
-  void InjectGarbage(int n);          // `n` bursts of random bytes before replies
-  void SetSplitWrites(bool on);
-  void Stall(Duration d);             // answers nothing for `d`, then resumes
-  void Disconnect(Duration unplugged = Duration::FromMilliseconds(50));
-  void Shutdown();
+  ~UrgEmulator() override;
 
   std::vector<SentScan> sent() const;
   int64_t commands() const { return commands_; }
@@ -81,15 +72,7 @@ class UrgEmulator {
 
   UrgEmulatorOptions options_;
   ScanSource source_;
-  std::unique_ptr<PtyDevice> pty_;
-  std::thread thread_;
-  std::atomic<bool> stop_{false};
   std::chrono::steady_clock::time_point start_;
-  mutable std::mutex mu_;  // guards faults, sent_, pty_ swaps
-  int corrupt_ = 0, drop_ = 0, garbage_ = 0;
-  std::chrono::steady_clock::time_point stall_until_{};
-  Duration replug_ = Duration();
-  bool replug_pending_ = false;
   std::vector<SentScan> sent_;
   std::mt19937_64 rng_;
   std::atomic<int64_t> commands_{0};
