@@ -24,21 +24,6 @@ struct Args {
   bool json = false;
 };
 
-nav::HaarSignature Random(std::mt19937_64& rng) {
-  nav::HaarSignature s;
-  for (int c = 0; c < nav::kChannels; ++c) {
-    for (int y = 0; y < nav::kBoxHeight; ++y) {
-      for (int x = 0; x < nav::kBoxWidth; ++x) {
-        const nav::BoxSlot& b = nav::BoxSlotOf(c, x, y);
-        if (b.lane >= 0 && (rng() & 1)) s.bits[b.lane / 2] |= uint64_t{1} << (32 * (b.lane % 2) + b.bit);
-      }
-    }
-  }
-  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
-  s.dc = {0.5f + u(rng), u(rng), u(rng)};
-  return s;
-}
-
 template <class F>
 double MedianMs(int repeats, F&& f) {
   std::vector<double> ms;
@@ -57,9 +42,9 @@ Status Run(const Args& a) {
   }
   std::mt19937_64 rng(a.seed);
   nav::SignatureDatabase db;
-  for (int i = 0; i < a.images; ++i) db.Add(Random(rng), i);
+  for (int i = 0; i < a.images; ++i) db.Add(nav::RandomSignature(rng), i);
   nav::ShiftedSignatures q;
-  for (int s = 0; s < nav::kNumShifts; ++s) q.shifted.push_back(Random(rng));
+  for (int s = 0; s < nav::kNumShifts; ++s) q.shifted.push_back(nav::RandomSignature(rng));
   for (auto& s : q.shifted) s.dc = q.shifted[0].dc;
   const nav::HaarWeights w = nav::HaarWeights::Table1();
   volatile float sink = 0;

@@ -9,23 +9,12 @@
 namespace omnimerge::nav {
 namespace {
 
-HaarSignature Random(std::mt19937_64& rng) {
-  HaarSignature s;
-  for (int c = 0; c < kChannels; ++c)
-    for (int y = 0; y < kBoxHeight; ++y)
-      for (int x = 0; x < kBoxWidth; ++x) {
-        const BoxSlot& b = BoxSlotOf(c, x, y);
-        if (b.lane >= 0 && (rng() & 1)) s.bits[b.lane / 2] |= uint64_t{1} << (32 * (b.lane % 2) + b.bit);
-      }
-  return s;
-}
-
 void BM_PlaceQuery(benchmark::State& state, ScorerKind kind) {
   std::mt19937_64 rng(1);
   SignatureDatabase db;
-  for (int64_t i = 0; i < state.range(0); ++i) db.Add(Random(rng));
+  for (int64_t i = 0; i < state.range(0); ++i) db.Add(RandomSignature(rng));
   ShiftedSignatures q;
-  for (int s = 0; s < kNumShifts; ++s) q.shifted.push_back(Random(rng));
+  for (int s = 0; s < kNumShifts; ++s) q.shifted.push_back(RandomSignature(rng));
   const HaarWeights w = HaarWeights::Table1();
   for (auto _ : state) benchmark::DoNotOptimize(db.Query(q, w, kind));
   state.SetItemsProcessed(state.iterations() * state.range(0) * kNumShifts);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "robot/differential_drive.h"
+
 namespace omnimerge::hw {
 namespace {
 
@@ -22,18 +24,6 @@ void Sleep(const std::atomic<bool>& stop, double s) {
   while (!stop && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
-// Wheel distances of the arc from a to b (b - a small), signed by direction.
-void ArcWheels(const Pose2& a, const Pose2& b, double wheel_base, double* left, double* right) {
-  const double dth = NormalizeAngle(b.theta - a.theta);
-  const double dx = b.x - a.x, dy = b.y - a.y;
-  const double chord = std::hypot(dx, dy);
-  const double half = 0.5 * dth;
-  double s = std::fabs(half) < 1e-9 ? chord : chord * half / std::sin(half);
-  const double mid = a.theta + half;
-  if (dx * std::cos(mid) + dy * std::sin(mid) < 0) s = -s;
-  *left = s - 0.5 * dth * wheel_base;
-  *right = s + 0.5 * dth * wheel_base;
-}
 
 }  // namespace
 
@@ -195,7 +185,11 @@ Result<std::optional<Odometry>> P2osDriver::ReadOdometry(Duration timeout) {
     Odometry o;
     o.stamp = clock_();
     o.X_OB = X_OS_ * X_SB;
-    if (have_pose_ && have_session_pose_) ArcWheels(X_OB_, o.X_OB, options_.wheel_base_m, &o.left_m, &o.right_m);
+    if (have_pose_ && have_session_pose_) {
+      const WheelDistances w = WheelDistancesBetween(X_OB_, o.X_OB, options_.wheel_base_m);
+      o.left_m = w.left_m;
+      o.right_m = w.right_m;
+    }
     have_session_pose_ = have_pose_ = true;
     X_OB_ = o.X_OB;
     last_sip_ = s;

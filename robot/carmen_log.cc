@@ -7,6 +7,8 @@
 #include <optional>
 #include <sstream>
 
+#include "robot/differential_drive.h"
+
 namespace omnimerge {
 namespace {
 
@@ -198,13 +200,9 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
   for (Stamped& s : items) {
     if (auto* o = std::get_if<Odometry>(&s.record.data)) {
       if (previous) {
-        const Pose2 d = previous->Between(o->X_OB);
-        const double arc = std::abs(d.theta) < 1e-9
-                               ? d.x
-                               : std::hypot(d.x, d.y) * (d.theta / 2) / std::sin(d.theta / 2) *
-                                     (d.x >= 0 ? 1 : -1);
-        o->left_m = arc - options.wheel_base_m / 2 * d.theta;
-        o->right_m = arc + options.wheel_base_m / 2 * d.theta;
+        const WheelDistances w = WheelDistancesBetween(*previous, o->X_OB, options.wheel_base_m);
+        o->left_m = w.left_m;
+        o->right_m = w.right_m;
       }
       previous = o->X_OB;
       ++log.odometry;

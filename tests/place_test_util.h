@@ -53,20 +53,6 @@ inline cv::Mat RollRight(const cv::Mat& src, int d) {
   return out;
 }
 
-inline nav::HaarSignature RandomSignature(std::mt19937_64& rng, bool colour = true) {
-  nav::HaarSignature s;
-  s.colour = colour;
-  for (int c = 0; c < (colour ? nav::kChannels : 1); ++c) {
-    for (int y = 0; y < nav::kBoxHeight; ++y) {
-      for (int x = 0; x < nav::kBoxWidth; ++x) {
-        const nav::BoxSlot& b = nav::BoxSlotOf(c, x, y);
-        if (b.lane >= 0 && (rng() & 1)) s.bits[b.lane / 2] |= uint64_t{1} << (32 * (b.lane % 2) + b.bit);
-      }
-    }
-  }
-  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
-  s.dc = {0.5f + u(rng), u(rng), u(rng)};
-  return s;
-}
+using nav::RandomSignature;
 
 }  // namespace omnimerge::place_test

@@ -309,4 +309,20 @@ Result<ShiftedSignatures> ComputeShiftedSignatures(const cv::Mat& image, int num
   return ComputeShiftedSignatures(p, num_shifts);
 }
 
+HaarSignature RandomSignature(std::mt19937_64& rng, bool colour) {
+  HaarSignature s;
+  s.colour = colour;
+  for (int c = 0; c < (colour ? kChannels : 1); ++c) {
+    for (int y = 0; y < kBoxHeight; ++y) {
+      for (int x = 0; x < kBoxWidth; ++x) {
+        const BoxSlot& b = BoxSlotOf(c, x, y);
+        if (b.lane >= 0 && (rng() & 1)) s.bits[b.lane / 2] |= uint64_t{1} << (32 * (b.lane % 2) + b.bit);
+      }
+    }
+  }
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  s.dc = {0.5f + u(rng), u(rng), u(rng)};
+  return s;
+}
+
 }  // namespace omnimerge::nav

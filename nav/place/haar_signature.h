@@ -39,6 +39,7 @@
 
 #include <array>
 #include <cstdint>
+#include <random>
 #include <span>
 #include <vector>
 
@@ -140,5 +141,10 @@ inline constexpr std::array<int, kNumBins> kBinCounts = {1, 3, 5, 7, 9, 759};
 
 // Sign of box coefficient (x, y) of channel c: +1 or -1 (0 for DC).
 int SignatureSign(const HaarSignature& s, int channel, int x, int y);
+
+// A signature of independent fair random signs, DC near mid-grey, drawn from
+// `rng`: for benchmarks and tests of scoring (its cost and statistics do not
+// depend on what an image shows). `colour` false gives a grey signature.
+HaarSignature RandomSignature(std::mt19937_64& rng, bool colour = true);
 
 }  // namespace omnimerge::nav
