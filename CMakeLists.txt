@@ -22,7 +22,9 @@ if(OMNIMERGE_SANITIZE)
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Options structs are set with designated initialisers (house style), which
+# -Wextra would flag for every field left at its default.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-restrict)  # GCC 12 false positives in std::string (PR 105329)
 endif()

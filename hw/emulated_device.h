@@ -7,6 +7,7 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
 
@@ -33,7 +34,19 @@ class EmulatedDevice {
   void Shutdown();
 
  protected:
-  explicit EmulatedDevice(std::unique_ptr<PtyDevice> pty) : pty_(std::move(pty)) {}
+  EmulatedDevice(std::unique_ptr<PtyDevice> pty, uint64_t seed) : pty_(std::move(pty)), rng_(seed) {}
+
+  // The faults the next reply carries; takes one of each pending. Call with
+  // mu_ held.
+  struct ReplyFaults {
+    bool corrupt = false, drop = false, garbage = false;
+    bool any() const { return corrupt || drop || garbage; }
+  };
+  ReplyFaults TakeReplyFaultsLocked();
+  // Applies the byte-level faults to an encoded reply: one byte dropped, and
+  // junk_min + up to junk_spread random bytes in front of it. (Corrupting a
+  // checksum is protocol-specific and left to the emulator.)
+  void DropAndGarbage(const ReplyFaults& f, size_t junk_min, size_t junk_spread, std::string* out);
 
   std::unique_ptr<PtyDevice> pty_;
   std::thread thread_;
@@ -43,6 +56,7 @@ class EmulatedDevice {
   std::chrono::steady_clock::time_point stall_until_{};
   Duration replug_ = Duration();
   bool replug_pending_ = false;
+  std::mt19937_64 rng_;    // fault positions and junk (emulator thread)
 };
 
 }  // namespace omnimerge::hw

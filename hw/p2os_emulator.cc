@@ -32,7 +32,7 @@ Result<std::unique_ptr<P2osEmulator>> P2osEmulator::Start(P2osEmulatorOptions op
 }
 
 P2osEmulator::P2osEmulator(P2osEmulatorOptions options, std::unique_ptr<PtyDevice> pty)
-    : EmulatedDevice(std::move(pty)), options_(std::move(options)), rng_(options_.seed),
+    : EmulatedDevice(std::move(pty), options.seed), options_(std::move(options)),
       max_v_(options_.max_linear_mps), max_w_(options_.max_angular_radps),
       acc_v_(options_.linear_accel_mps2), acc_w_(options_.angular_accel_radps2) {}
 
@@ -113,7 +113,7 @@ void P2osEmulator::Step(double dt) {
 
 void P2osEmulator::SendSip() {
   SentSip s;
-  int corrupt, drop, garbage;
+  ReplyFaults faults;
   {
     std::lock_guard<std::mutex> l(mu_);
     const Pose2 X_SB = X_WS_.Inverse() * X_WB_;
@@ -134,20 +134,12 @@ void P2osEmulator::SendSip() {
     p.has_extension = true;
     p.battery_x10 = static_cast<uint16_t>(std::lround(options_.battery_v * 10.0));
     p.rotvel_ddps = static_cast<int16_t>(std::lround(w_ * 1800.0 / std::numbers::pi));
-    corrupt = corrupt_ > 0 ? corrupt_-- : 0;
-    drop = drop_ > 0 ? drop_-- : 0;
-    garbage = garbage_ > 0 ? garbage_-- : 0;
+    faults = TakeReplyFaultsLocked();
   }
   std::string out = p2os::Frame(p2os::EncodeSip(s.sip));
-  if (corrupt) out[out.size() - 1 - rng_() % 2] ^= static_cast<char>(1 + rng_() % 255);
-  if (drop) out.erase(rng_() % out.size(), 1);
-  if (garbage) {
-    std::string junk;
-    const size_t n = 3 + rng_() % 40;
-    for (size_t i = 0; i < n; ++i) junk += static_cast<char>(rng_() % 256);
-    out = junk + out;
-  }
-  s.faulty = corrupt || drop || garbage;
+  if (faults.corrupt) out[out.size() - 1 - rng_() % 2] ^= static_cast<char>(1 + rng_() % 255);
+  DropAndGarbage(faults, 3, 40, &out);
+  s.faulty = faults.any();
   {
     std::lock_guard<std::mutex> l(mu_);
     sent_.push_back(s);

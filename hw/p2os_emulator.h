@@ -80,7 +80,6 @@ class P2osEmulator : public EmulatedDevice {
   P2osEmulatorOptions options_;
   bool stall_left_ = false, stall_right_ = false;
   std::vector<SentSip> sent_;
-  std::mt19937_64 rng_;
   // Robot state (emulator thread; atomics where read outside).
   int sync_ = 0;  // 0 none, 1 after SYNC0, 2 after SYNC1, 3 after SYNC2
   std::atomic<bool> open_{false}, enabled_{false};

@@ -28,8 +28,8 @@ Result<std::unique_ptr<UrgEmulator>> UrgEmulator::Start(UrgEmulatorOptions optio
 }
 
 UrgEmulator::UrgEmulator(UrgEmulatorOptions options, ScanSource source, std::unique_ptr<PtyDevice> pty)
-    : EmulatedDevice(std::move(pty)), options_(std::move(options)), source_(std::move(source)),
-      start_(Clock::now()), rng_(options_.seed), scip2_(options_.start_in_scip2) {}
+    : EmulatedDevice(std::move(pty), options.seed), options_(std::move(options)), source_(std::move(source)),
+      start_(Clock::now()), scip2_(options_.start_in_scip2) {}
 
 UrgEmulator::~UrgEmulator() { Shutdown(); }
 
@@ -154,14 +154,12 @@ void UrgEmulator::SendScan() {
   std::vector<std::string> lines;
   lines.push_back(WithSum(scip::Encode(s.timestamp_ms, 4)));
   for (size_t i = 0; i < data.size(); i += scip::kMaxDataLine) lines.push_back(WithSum(data.substr(i, scip::kMaxDataLine)));
-  int corrupt, drop, garbage;
+  ReplyFaults faults;
   {
     std::lock_guard<std::mutex> l(mu_);
-    corrupt = corrupt_ > 0 ? corrupt_-- : 0;
-    drop = drop_ > 0 ? drop_-- : 0;
-    garbage = garbage_ > 0 ? garbage_-- : 0;
+    faults = TakeReplyFaultsLocked();
   }
-  if (corrupt) {  // a wrong checksum on one data block
+  if (faults.corrupt) {  // a wrong checksum on one data block
     std::string& l = lines[1 + rng_() % (lines.size() - 1)];
     char& c = l[l.size() - 2];
     c = static_cast<char>(0x30 + ((c - 0x30 + 1 + rng_() % 62) % 64));
@@ -169,14 +167,8 @@ void UrgEmulator::SendScan() {
   std::string out = echo + "\n" + WithSum("99");
   for (const std::string& l : lines) out += l;
   out += "\n";
-  if (drop) out.erase(rng_() % out.size(), 1);
-  if (garbage) {
-    std::string junk;
-    const size_t n = 5 + rng_() % 60;
-    for (size_t i = 0; i < n; ++i) junk += static_cast<char>(rng_() % 256);
-    out = junk + out;
-  }
-  s.faulty = corrupt || drop || garbage;
+  DropAndGarbage(faults, 5, 60, &out);
+  s.faulty = faults.any();
   {
     std::lock_guard<std::mutex> l(mu_);
     sent_.push_back(std::move(s));

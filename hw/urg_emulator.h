@@ -74,7 +74,6 @@ class UrgEmulator : public EmulatedDevice {
   ScanSource source_;
   std::chrono::steady_clock::time_point start_;
   std::vector<SentScan> sent_;
-  std::mt19937_64 rng_;
   std::atomic<int64_t> commands_{0};
   // Device state (emulator thread only).
   bool scip2_ = false, laser_on_ = false, time_mode_ = false, streaming_ = false;
