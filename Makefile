@@ -43,7 +43,7 @@ build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS) $(BUILD_TARGET)
 
 test: build
-	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS) --timeout 900 $(CTEST_FLAGS)
+	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS) --timeout 900 --no-tests=error $(CTEST_FLAGS)
 
 run: build
 	$(OMNIMERGE) run scenarios/seed000-exp3.yaml --out out/seed000-exp3

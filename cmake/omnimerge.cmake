@@ -17,8 +17,8 @@ function(omnimerge_path_definitions target)
     OMNIMERGE_BINARY_DIR="${CMAKE_BINARY_DIR}")
 endfunction()
 
-# Test executables whose name starts with one of these also carry the CTest
-# label "san": the set `make test SAN=1` builds and runs under ASan + UBSan
+# Test executables whose name starts with one of these carry the CTest label
+# "san" (the others "unit"): the set `make test SAN=1` builds and runs under ASan + UBSan
 # (parsers, codecs, maths; docs/architecture.md says why not all).
 set(OMNIMERGE_SAN_PREFIXES robot config nav hw)
 set(OMNIMERGE_SAN_TARGETS "" CACHE INTERNAL "test executables run under sanitizers")
@@ -26,10 +26,12 @@ set(OMNIMERGE_SAN_TARGETS "" CACHE INTERNAL "test executables run under sanitize
 # omnimerge_tests(NAME <exe> SOURCES <files> LIBS <targets>)
 function(omnimerge_tests)
   cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS" ${ARGN})
-  set(labels unit)
+  # One label per test: gtest_discover_tests flattens PROPERTIES, so a label
+  # list ("unit;san") would be read as extra property names.
+  set(label unit)
   foreach(prefix IN LISTS OMNIMERGE_SAN_PREFIXES)
     if(T_NAME MATCHES "^${prefix}_")
-      list(APPEND labels san)
+      set(label san)
       set(OMNIMERGE_SAN_TARGETS "${OMNIMERGE_SAN_TARGETS};${T_NAME}" CACHE INTERNAL "")
     endif()
   endforeach()
@@ -45,7 +47,7 @@ function(omnimerge_tests)
   gtest_discover_tests(${T_NAME}
     WORKING_DIRECTORY "${CMAKE_BINARY_DIR}"
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${labels}" TIMEOUT 600 RUN_SERIAL ${serial})
+    PROPERTIES LABELS ${label} TIMEOUT 600 RUN_SERIAL ${serial})
 endfunction()
 
 function(omnimerge_layer)
