@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "config/yaml_loader.h"
+#include "worlds/generator.h"
 #include "worlds/mesh_import.h"
 #include "worlds/world_mesh.h"
 
@@ -262,6 +263,17 @@ std::vector<std::string> BuiltinWorldNames() {
 
 Result<World> LoadWorld(const std::string& name_or_path, std::vector<std::string>* defects) {
   std::error_code ec;
+  if (name_or_path.starts_with(kGeneratedPrefix)) {
+    const std::string digits = name_or_path.substr(kGeneratedPrefix.size());
+    uint64_t seed = 0;
+    const auto [end, err] = std::from_chars(digits.data(), digits.data() + digits.size(), seed);
+    if (digits.empty() || err != std::errc() || end != digits.data() + digits.size()) {
+      const Status s = InvalidArgument("world '" + name_or_path + "': expected generated:<seed>, a non-negative integer");
+      if (defects) defects->push_back(s.message());
+      return s;
+    }
+    return GenerateFloor(GeneratorOptions{}, seed);
+  }
   if (LooksLikePath(name_or_path) || fs::is_regular_file(name_or_path, ec)) {
     return LoadWorldFile(name_or_path, defects);
   }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "robot/status.h"
@@ -24,8 +25,11 @@ Result<World> ParseWorld(const std::string& yaml_text, const std::string& source
                          std::vector<std::string>* defects = nullptr);
 // Reads a world file.
 Result<World> LoadWorldFile(const std::string& path, std::vector<std::string>* defects = nullptr);
-// A built-in name ("floor", "corridor", "box", see BuiltinWorldNames()) or a
-// path to a world file (anything containing '/' or ending in .yaml/.yml).
+// A built-in name ("floor", "corridor", "box", see BuiltinWorldNames()), a
+// procedurally generated floor "generated:<seed>" (worlds/generator.h with
+// default options), or a path to a world file (anything containing '/' or
+// ending in .yaml/.yml).
+inline constexpr std::string_view kGeneratedPrefix = "generated:";
 Result<World> LoadWorld(const std::string& name_or_path, std::vector<std::string>* defects = nullptr);
 
 // Names of the built-in worlds, sorted.
