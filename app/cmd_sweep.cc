@@ -9,9 +9,11 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -109,7 +111,7 @@ Status Summarize(const SummaryArgs& args) {
   }
   std::sort(wall.begin(), wall.end());
   const double correct = static_cast<double>(merges - false_merges);
-  const nlohmann::json j = {
+  nlohmann::json j = {
       {"version", 1},
       {"runs", results.size()},
       {"merges", merges},
@@ -121,6 +123,26 @@ Status Summarize(const SummaryArgs& args) {
       {"false_loop_closures", false_loops},
       {"wall_seconds_median", wall[wall.size() / 2]},
       {"wall_seconds_max", wall.back()}};
+  // Merge success by overlap, for results that carry one (omnimerge generate
+  // datasets merged by omnimerge merge).
+  std::map<double, std::array<int64_t, 4>> by;  // overlap -> runs, merges, false, missed
+  for (const auto& r : results) {
+    if (!r.contains("overlap") || !r["overlap"].is_number()) continue;
+    auto& b = by[r["overlap"].get<double>()];
+    b[0] += 1;
+    b[1] += r.value("merges", 0);
+    b[2] += r.value("false_merges", 0);
+    b[3] += r.value("missed_merges", 0);
+  }
+  nlohmann::json by_overlap = nlohmann::json::array();
+  for (const auto& [f, b] : by) {
+    const double ok = static_cast<double>(b[1] - b[2]);
+    by_overlap.push_back({{"overlap", f}, {"runs", b[0]}, {"merges", b[1]}, {"false_merges", b[2]},
+                          {"missed_merges", b[3]},
+                          {"merge_success_rate", ok + b[3] > 0 ? ok / (ok + b[3]) : 0.0},
+                          {"false_merge_rate", b[1] > 0 ? static_cast<double>(b[2]) / b[1] : 0.0}});
+  }
+  if (!by_overlap.empty()) j["by_overlap"] = by_overlap;
   // Picture: correct (green) and false (red) merges per seed, missed in grey.
   const int bar = 12, h = 200, w = std::max<int>(300, static_cast<int>(results.size()) * bar + 40);
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -141,6 +163,23 @@ Status Summarize(const SummaryArgs& args) {
   }
   cv::putText(img, "merges per seed: correct / false / missed", {20, 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  // With overlaps: success rate (green) and false-merge rate (red) per overlap, on the right.
+  if (!by_overlap.empty()) {
+    const int bw = 40, pw = static_cast<int>(by_overlap.size()) * (2 * bw + 20) + 40;
+    cv::Mat plot(h, pw, CV_8UC3, cv::Scalar(255, 255, 255));
+    for (size_t i = 0; i < by_overlap.size(); ++i) {
+      const int x = 20 + static_cast<int>(i) * (2 * bw + 20);
+      const double ok = by_overlap[i]["merge_success_rate"], bad = by_overlap[i]["false_merge_rate"];
+      cv::rectangle(plot, {x, h - 30 - static_cast<int>(ok * (h - 60))}, {x + bw - 2, h - 30}, cv::Scalar(60, 170, 60), cv::FILLED);
+      cv::rectangle(plot, {x + bw, h - 30 - static_cast<int>(bad * (h - 60))}, {x + 2 * bw - 2, h - 30}, cv::Scalar(40, 40, 220), cv::FILLED);
+      char label[32];
+      std::snprintf(label, sizeof(label), "F=%.2f", by_overlap[i]["overlap"].get<double>());
+      cv::putText(plot, label, {x, h - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    cv::putText(plot, "success / false-merge rate by overlap", {20, 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::hconcat(img, plot, img);
+  }
   OM_RETURN_IF_ERROR(WritePngFile(args.dir + "/summary.png", img));
   OM_RETURN_IF_ERROR(WriteJsonFile(args.dir + "/summary.json", j));
   if (args.json) {

@@ -11,9 +11,11 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "app/alignment.h"
 #include "app/output.h"
 #include "app/progress.h"
 #include "app/route_driver.h"
+#include "robot/log_replay.h"
 #include "nav/map/occupancy_grid.h"
 #include "nav/merge/online_mapper.h"
 #include "render/omni_camera.h"
@@ -68,38 +70,6 @@ Result<Pose2> DrawStart(const worlds::World& world, const sim::SimModel& model,
   return FailedPrecondition("region '" + region_name + "' has no free spot with 0.5 m clearance");
 }
 
-// Least-squares rigid transform X_WM with X_WM * est[i] ~ gt[i] (2D Umeyama).
-Pose2 AlignRigid(const std::vector<Point2>& est, const std::vector<Point2>& gt) {
-  if (est.empty()) return {};
-  Point2 me{0, 0}, mg{0, 0};
-  for (size_t i = 0; i < est.size(); ++i) {
-    me.x += est[i].x; me.y += est[i].y; mg.x += gt[i].x; mg.y += gt[i].y;
-  }
-  const double n = static_cast<double>(est.size());
-  me.x /= n; me.y /= n; mg.x /= n; mg.y /= n;
-  double sxx = 0, sxy = 0;
-  for (size_t i = 0; i < est.size(); ++i) {
-    const double ax = est[i].x - me.x, ay = est[i].y - me.y, bx = gt[i].x - mg.x, by = gt[i].y - mg.y;
-    sxx += ax * bx + ay * by;
-    sxy += ax * by - ay * bx;
-  }
-  const double th = est.size() > 1 ? std::atan2(sxy, sxx) : 0.0;
-  const double c = std::cos(th), s = std::sin(th);
-  return {mg.x - (c * me.x - s * me.y), mg.y - (s * me.x + c * me.y), th};
-}
-
-// RMS distance (m) between X_WM * est[i] and gt[i] for the aligning X_WM.
-double AlignedRms(const std::vector<Point2>& est, const std::vector<Point2>& gt, Pose2* X_WM_out = nullptr) {
-  const Pose2 X_WM = AlignRigid(est, gt);
-  if (X_WM_out) *X_WM_out = X_WM;
-  double sq = 0;
-  for (size_t i = 0; i < est.size(); ++i) {
-    const Point2 p = X_WM * est[i];
-    sq += (p.x - gt[i].x) * (p.x - gt[i].x) + (p.y - gt[i].y) * (p.y - gt[i].y);
-  }
-  return est.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(est.size()));
-}
-
 // Ground-truth trajectory of a run, for lookups by time.
 struct Trajectory {
   std::vector<std::pair<Time, Pose2>> poses;
@@ -131,12 +101,14 @@ class Tap : public SensorSink {
 struct LoadedMap {
   std::string name;
   nav::SavedMap map;
+  PreparedMap info;
 };
 
 struct RunOutput {
   std::unique_ptr<nav::OnlineMapper> mapper;
   Trajectory truth;
   double simulated_s = 0;
+  std::string log_path;  // when recorded
 };
 
 uint64_t RunSeed(uint64_t scenario_seed, size_t run_index) {
@@ -186,6 +158,14 @@ class Runner {
     }
     sim::SimulatedRobot robot(model, start);
     Tap tap(out.mapper.get());
+    std::unique_ptr<LogRecorder> recorder;
+    if (o_.record_logs) {
+      OM_RETURN_IF_ERROR(EnsureDirectory(o_.out_dir + "/maps"));
+      out.log_path = o_.out_dir + "/maps/" + run.name + ".omlog";
+      OM_ASSIGN_OR_RETURN(recorder, LogRecorder::Create(out.log_path));
+    }
+    TeeSink tee(&tap, recorder.get());
+    SensorSink& sink = recorder ? static_cast<SensorSink&>(tee) : tap;
     RouteDriverOptions dopt;
     dopt.cruise_mps = run.speed_mps;
     RouteDriver driver(run.route, run.loop_route, dopt);
@@ -196,15 +176,16 @@ class Runner {
     for (; t.seconds() < run.duration_s && !driver.Done(); t += step) {
       const VelocityCommand cmd = driver.Command(robot.ground_truth(), tap.clearance());
       OM_RETURN_IF_ERROR(robot.base().Send(cmd));
-      OM_RETURN_IF_ERROR(robot.SpinUntil(t, tap));
+      OM_RETURN_IF_ERROR(robot.SpinUntil(t, sink));
       out.truth.poses.emplace_back(t, robot.ground_truth());
       if (out.mapper->WantsImage()) {
         OM_ASSIGN_OR_RETURN(OmniImage image, camera_->Capture(robot.ground_truth(), t));
-        tap.AddImage("omnicam", image);
+        sink.AddImage("omnicam", image);
       }
       progress.Update(static_cast<int64_t>(t.seconds()));
     }
     out.simulated_s = t.seconds();
+    if (recorder) OM_RETURN_IF_ERROR(recorder->Close().WithContext("recording run '" + run.name + "'"));
     spdlog::info("run '{}': {:.0f} s simulated, {} references, {} events", run.name, out.simulated_s,
                  out.mapper->references(), out.mapper->events().size());
     return out;
@@ -229,19 +210,26 @@ class Runner {
     OM_ASSIGN_OR_RETURN(RunOutput r, Drive(run, index, preload));
     OM_ASSIGN_OR_RETURN(nav::SavedMap map, r.mapper->Snapshot(run.name));
     map.ground_truth_X_WR = LandmarkTruth(r, preload);
+    PreparedMap info;
+    info.name = run.name;
+    info.log_path = r.log_path;
+    info.X_WM = r.truth.poses.empty() ? Pose2{} : r.truth.poses.front().second;
+    info.references = static_cast<int>(map.references.size());
     {
       std::vector<Point2> est, tru;
       for (size_t i = 0; i < map.references.size(); ++i) {
         est.push_back({map.references[i].X_MR.x, map.references[i].X_MR.y});
         tru.push_back({(*map.ground_truth_X_WR)[i].x, (*map.ground_truth_X_WR)[i].y});
       }
+      info.map_rms_error_m = AlignedRms(est, tru);
       spdlog::info("map '{}': {} references, RMS error {:.3f} m against ground truth", run.name,
-                   est.size(), AlignedRms(est, tru));
+                   est.size(), info.map_rms_error_m);
     }
     const std::string dir = o_.out_dir + "/maps";
     OM_RETURN_IF_ERROR(EnsureDirectory(dir));
-    OM_RETURN_IF_ERROR(nav::SaveMap(map, dir + "/" + run.name + ".ommap"));
-    return LoadedMap{run.name, std::move(map)};
+    info.map_path = dir + "/" + run.name + ".ommap";
+    OM_RETURN_IF_ERROR(nav::SaveMap(map, info.map_path));
+    return LoadedMap{run.name, std::move(map), std::move(info)};
   }
 
   Result<RunReport> Evaluate(const ScenarioRun& run, const RunOutput& r,
@@ -409,35 +397,73 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
 
 }  // namespace
 
+namespace {
+
+// The maps of the scenario's earlier runs, built in order (and the loaded
+// .ommap files they name).
+class Preparation {
+ public:
+  Preparation(const Scenario& s, const RunScenarioOptions& o) : s_(s), o_(o) {}
+
+  Status Build(Runner& runner) {
+    for (size_t i = 0; i < s_.prepare.size(); ++i) {
+      const ScenarioRun& run = s_.prepare[i];
+      OM_ASSIGN_OR_RETURN(auto preload, Resolve(run));
+      OM_ASSIGN_OR_RETURN(LoadedMap m, runner.Prepare(run, i, preload));
+      prepared_.push_back(m.info);
+      maps_[run.name] = std::move(m);
+    }
+    return Status::Ok();
+  }
+
+  Result<std::vector<const LoadedMap*>> Resolve(const ScenarioRun& run) {
+    std::vector<const LoadedMap*> out;
+    for (const std::string& p : run.preload) {
+      if (!maps_.count(p)) {
+        std::string path = p;
+        if (!std::filesystem::path(p).is_absolute() && !o_.scenario_dir.empty()) {
+          path = (std::filesystem::path(o_.scenario_dir) / p).string();
+        }
+        OM_ASSIGN_OR_RETURN(nav::SavedMap m, nav::LoadMap(path));
+        maps_[p] = LoadedMap{p, std::move(m), {}};
+      }
+      out.push_back(&maps_[p]);
+    }
+    return out;
+  }
+
+  const std::vector<PreparedMap>& prepared() const { return prepared_; }
+
+ private:
+  const Scenario& s_;
+  const RunScenarioOptions& o_;
+  std::map<std::string, LoadedMap> maps_;
+  std::vector<PreparedMap> prepared_;
+};
+
+uint64_t ScenarioSeed(const Scenario& scenario, const RunScenarioOptions& options) {
+  return options.use_seed_override ? options.seed_override : scenario.seed;
+}
+
+}  // namespace
+
+Result<std::vector<PreparedMap>> PrepareMaps(const Scenario& scenario, const RunScenarioOptions& options) {
+  OM_RETURN_IF_ERROR(scenario.Validate());
+  Runner runner(scenario, options, ScenarioSeed(scenario, options));
+  OM_RETURN_IF_ERROR(runner.Init());
+  Preparation prep(scenario, options);
+  OM_RETURN_IF_ERROR(prep.Build(runner));
+  return prep.prepared();
+}
+
 Result<RunReport> RunScenario(const Scenario& scenario, const RunScenarioOptions& options) {
   const auto t0 = Clock::now();
   OM_RETURN_IF_ERROR(scenario.Validate());
-  const uint64_t seed = options.use_seed_override ? options.seed_override : scenario.seed;
-  Runner runner(scenario, options, seed);
+  Runner runner(scenario, options, ScenarioSeed(scenario, options));
   OM_RETURN_IF_ERROR(runner.Init());
-  std::map<std::string, LoadedMap> maps;
-  auto resolve = [&](const ScenarioRun& run) -> Result<std::vector<const LoadedMap*>> {
-    std::vector<const LoadedMap*> out;
-    for (const std::string& p : run.preload) {
-      if (!maps.count(p)) {
-        std::string path = p;
-        if (!std::filesystem::path(p).is_absolute() && !options.scenario_dir.empty()) {
-          path = (std::filesystem::path(options.scenario_dir) / p).string();
-        }
-        OM_ASSIGN_OR_RETURN(nav::SavedMap m, nav::LoadMap(path));
-        maps[p] = LoadedMap{p, std::move(m)};
-      }
-      out.push_back(&maps[p]);
-    }
-    return out;
-  };
-  for (size_t i = 0; i < scenario.prepare.size(); ++i) {
-    const ScenarioRun& run = scenario.prepare[i];
-    OM_ASSIGN_OR_RETURN(auto preload, resolve(run));
-    OM_ASSIGN_OR_RETURN(LoadedMap m, runner.Prepare(run, i, preload));
-    maps[run.name] = std::move(m);
-  }
-  OM_ASSIGN_OR_RETURN(auto preload, resolve(scenario.run));
+  Preparation prep(scenario, options);
+  OM_RETURN_IF_ERROR(prep.Build(runner));
+  OM_ASSIGN_OR_RETURN(auto preload, prep.Resolve(scenario.run));
   OM_ASSIGN_OR_RETURN(RunOutput out, runner.Drive(scenario.run, scenario.prepare.size(), preload));
   OM_ASSIGN_OR_RETURN(RunReport report, runner.Evaluate(scenario.run, out, preload));
   report.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -18,7 +18,7 @@ constexpr uint32_t Tag(const char (&s)[5]) {
 }
 constexpr uint32_t kMeta = Tag("META"), kRefs = Tag("REFS"), kEkfs = Tag("EKFS"),
                    kTopo = Tag("TOPO"), kPlac = Tag("PLAC"), kGrid = Tag("GRID"),
-                   kTrue = Tag("TRUE");
+                   kTrue = Tag("TRUE"), kShft = Tag("SHFT");
 
 std::string TagName(uint32_t t) {
   std::string s(4, ' ');
@@ -179,6 +179,7 @@ std::vector<uint8_t> EncodeMap(const SavedMap& m) {
     w.PutBytes(m.picture.cells);
     sections.emplace_back(kGrid, w.Take());
   }
+  if (!m.shifted_signatures.empty()) sections.emplace_back(kShft, m.shifted_signatures);
   if (m.ground_truth_X_WR) {
     ByteWriter w;
     w.Put<uint32_t>(static_cast<uint32_t>(m.ground_truth_X_WR->size()));
@@ -273,6 +274,7 @@ Result<SavedMap> DecodeMap(std::span<const uint8_t> bytes, const std::string& so
     p.height = h;
     s.GetBytes(s.remaining(), &p.cells);
   }
+  if (found.count(kShft)) m.shifted_signatures.assign(found[kShft].begin(), found[kShft].end());
   if (found.count(kTrue)) {
     ByteReader s(found[kTrue]);
     uint32_t n;

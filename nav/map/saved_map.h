@@ -8,7 +8,7 @@
 // Sections: META (name), REFS (reference scans), EKFS (EKF state and
 // covariance), TOPO (topological graph), PLAC (place-recognition database,
 // opaque bytes in that database's own versioned format), GRID (occupancy
-// picture), TRUE (optional ground-truth reference poses of simulated runs,
+// picture), SHFT (optional shifted query signatures), TRUE (optional ground-truth reference poses of simulated runs,
 // for evaluation only: never read by the navigation algorithms).
 #pragma once
 
@@ -50,6 +50,11 @@ struct SavedMap {
   Eigen::MatrixXd covariance;                  // matching, m^2 / rad^2
   std::vector<std::pair<int, int>> edges;      // topological graph over reference indices
   std::vector<uint8_t> place_database;         // opaque, its own versioned format
+  // Optional (section SHFT): each reference's 36 shifted query signatures, as
+  // a place database whose entry labels are 36 * reference + shift. With
+  // them a map can be replayed through the online merging system offline
+  // (omnimerge merge); empty when the map was saved without.
+  std::vector<uint8_t> shifted_signatures;
   MapPicture picture;
   std::optional<std::vector<Pose2>> ground_truth_X_WR;  // per reference, world frame (evaluation only)
 

@@ -37,6 +37,7 @@ SavedMap MakeMap(int n, uint64_t seed) {
     if (i > 0) m.edges.emplace_back(i - 1, i);
   }
   m.place_database = {1, 2, 3, 4, 5};
+  m.shifted_signatures = {9, 8, 7};
   m.picture = {4, 3, 0.05, -1, -2, std::vector<uint8_t>(12, 200)};
   m.ground_truth_X_WR = std::vector<Pose2>(n, Pose2{1, 2, 3});
   return m;
@@ -54,6 +55,7 @@ TEST(SavedMap, RoundTripsExactly) {
   EXPECT_EQ(back->covariance, m.covariance);
   EXPECT_EQ(back->edges, m.edges);
   EXPECT_EQ(back->place_database, m.place_database);
+  EXPECT_EQ(back->shifted_signatures, m.shifted_signatures);
   EXPECT_EQ(back->picture, m.picture);
   EXPECT_EQ(back->ground_truth_X_WR, m.ground_truth_X_WR);
 }

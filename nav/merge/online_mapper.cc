@@ -49,6 +49,7 @@ struct LoadedSource {
   std::vector<PolarScan> polar;       // per reference
   LoadedMapState state;               // references and their covariance
   std::vector<int> node_of_reference; // -1 when the reference has no signature
+  std::vector<std::optional<ShiftedSignatures>> shifted;  // per reference, when the map has them
   bool merged = false;
 };
 
@@ -71,6 +72,7 @@ struct OnlineMapper::Impl {
   std::vector<std::vector<std::string>> raw_ids;
   std::vector<std::vector<LaserScan>> raw_scans;
   std::vector<int> landmark_node;  // -1 when it has no signature
+  std::vector<std::optional<ShiftedSignatures>> landmark_shifted;  // query signatures, when known
   int own_references = 0;
   int last_own_node = -1;
 
@@ -105,6 +107,7 @@ struct OnlineMapper::Impl {
   void Trouble(const std::string& what) { ++troubles[what]; }
   void SyncLandmarks();
   void Recognise(int landmark, const OmniImage& image);
+  void RecogniseSignatures(int landmark, Time stamp, ShiftedSignatures sig, Clock::time_point t0);
   void TryLoopClosure(MapperEvent e, int landmark);
   // PSM of reference scan `cur` against `ref` from the place-recognition
   // heading; sets e's kind to rejected (with the reason) when it fails.
@@ -129,6 +132,7 @@ void OnlineMapper::Impl::SyncLandmarks() {
     raw_ids.push_back(std::move(ids));
     raw_scans.push_back(std::move(scans));
     landmark_node.push_back(-1);
+    landmark_shifted.emplace_back();
     if (pending) Trouble("reference scan without an image (a newer one came first)");
     pending = k;
   }
@@ -165,6 +169,11 @@ void OnlineMapper::Impl::Recognise(int k, const OmniImage& image) {
     Trouble("no signature: " + sig.status().message());
     return;
   }
+  RecogniseSignatures(k, image.stamp, std::move(*sig), t0);
+}
+
+void OnlineMapper::Impl::RecogniseSignatures(int k, Time stamp, ShiftedSignatures sig,
+                                             Clock::time_point t0) {
   const int g = graph.AddNode();
   node_map.push_back(-1);
   node_local.push_back(k);
@@ -173,11 +182,12 @@ void OnlineMapper::Impl::Recognise(int k, const OmniImage& image) {
   if (last_own_node >= 0) (void)graph.Connect(last_own_node, g);
   last_own_node = g;
 
-  const std::vector<PlaceMatch> matches = db.Query(*sig, weights);
+  const std::vector<PlaceMatch> matches = db.Query(sig, weights);
   std::vector<double> scores(graph.size(), 0.0);
   for (const PlaceMatch& m : matches) scores[m.index] = m.score;
   Result<PlaceDecision> d = filter->Update(scores);
-  db.Add(sig->shifted[0], g);
+  db.Add(sig.shifted[0], g);
+  landmark_shifted[k] = std::move(sig);
   const double ms = Ms(t0);
   query_ms_total += ms;
   ++queries;
@@ -189,7 +199,7 @@ void OnlineMapper::Impl::Recognise(int k, const OmniImage& image) {
     return;
   }
   MapperEvent e;
-  e.stamp = image.stamp;
+  e.stamp = stamp;
   e.reference = k;
   e.posterior = d->probability;
   e.shift = matches[d->node].shift;
@@ -308,6 +318,7 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
     raw_scans.push_back(src.map.references[i].scans);
     const int node = src.node_of_reference[i];
     landmark_node.push_back(node);
+    landmark_shifted.push_back(src.shifted[i]);
     if (node >= 0) node_landmark[node] = l;
   }
   src.merged = true;
@@ -374,6 +385,29 @@ Status OnlineMapper::AddLoadedMap(const SavedMap& map) {
                       " names reference " + std::to_string(ref) + " of " + std::to_string(n));
     }
   }
+  src.shifted.assign(n, std::nullopt);
+  if (!map.shifted_signatures.empty()) {
+    OM_ASSIGN_OR_RETURN(SignatureDatabase sh, SignatureDatabase::Deserialize(
+                                                  map.shifted_signatures, "map '" + map.name + "' SHFT"));
+    std::vector<int> count(n, 0);
+    for (size_t e = 0; e < sh.size(); ++e) {
+      const int64_t label = sh.label(static_cast<int>(e));
+      const int64_t ref = label / kNumShifts, shift = label % kNumShifts;
+      if (label < 0 || ref >= n) {
+        return DataLoss("map '" + map.name + "': shifted signature " + std::to_string(e) + " names reference " +
+                        std::to_string(ref) + " of " + std::to_string(n));
+      }
+      if (!src.shifted[ref]) src.shifted[ref] = ShiftedSignatures{std::vector<HaarSignature>(kNumShifts)};
+      src.shifted[ref]->shifted[shift] = sh.Get(static_cast<int>(e));
+      ++count[ref];
+    }
+    for (int i = 0; i < n; ++i) {
+      if (count[i] != 0 && count[i] != kNumShifts) {
+        return DataLoss("map '" + map.name + "': reference " + std::to_string(i) + " has " +
+                        std::to_string(count[i]) + " shifted signatures, not " + std::to_string(kNumShifts));
+      }
+    }
+  }
   const int map_index = static_cast<int>(m.loaded.size());
   for (size_t e = 0; e < db.size(); ++e) {
     const int64_t ref = db.label(static_cast<int>(e));
@@ -419,6 +453,19 @@ void OnlineMapper::AddImage(std::string_view, const OmniImage& image) {
   const int k = *m.pending;
   m.pending.reset();
   m.Recognise(k, image);
+}
+
+void OnlineMapper::AddReferenceSignatures(Time stamp, const ShiftedSignatures& signatures) {
+  Impl& m = *impl_;
+  if (!m.pending || stamp < m.origins[*m.pending].stamp) return;
+  if (signatures.shifted.size() != static_cast<size_t>(kNumShifts)) {
+    m.Trouble("reference signatures without all " + std::to_string(kNumShifts) + " shifts");
+    m.pending.reset();
+    return;
+  }
+  const int k = *m.pending;
+  m.pending.reset();
+  m.RecogniseSignatures(k, stamp, signatures, Clock::now());
 }
 
 void OnlineMapper::AddOdometry(const Odometry& odometry) { impl_->ekf.AddOdometry(odometry); }
@@ -468,6 +515,12 @@ Result<SavedMap> OnlineMapper::Snapshot(const std::string& name) const {
     if (m.landmark_node[l] >= 0) db.Add(m.db.Get(m.landmark_node[l]), l);
   }
   map.place_database = db.Serialize();
+  SignatureDatabase shifted;
+  for (int l = 0; l < n; ++l) {
+    if (!m.landmark_shifted[l]) continue;
+    for (int s = 0; s < kNumShifts; ++s) shifted.Add(m.landmark_shifted[l]->shifted[s], int64_t{kNumShifts} * l + s);
+  }
+  if (shifted.size() > 0) map.shifted_signatures = shifted.Serialize();
   for (int l = 0; l < n; ++l) {
     const int g = m.landmark_node[l];
     if (g < 0) continue;

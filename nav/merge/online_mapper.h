@@ -18,6 +18,7 @@
 
 #include "nav/map/saved_map.h"
 #include "nav/omni/panorama.h"
+#include "nav/place/haar_signature.h"
 #include "nav/place/place_filter.h"
 #include "nav/scan/psm.h"
 #include "robot/robot_description.h"
@@ -104,6 +105,11 @@ class OnlineMapper : public SensorSink {
   void AddScan(std::string_view sensor_id, const LaserScan& scan) override;
   void AddImage(std::string_view sensor_id, const OmniImage& image) override;
   void AddOdometry(const Odometry& odometry) override;
+
+  // The place signatures of the reference that waits for its image, instead
+  // of the image (replaying a saved map, nav/merge/map_replay.h); ignored
+  // when no reference waits or it is newer than `stamp`.
+  void AddReferenceSignatures(Time stamp, const ShiftedSignatures& signatures);
 
   // True while a new reference scan waits for its image: the camera should
   // capture now ("an image on request", as the seeds take one per reference).
