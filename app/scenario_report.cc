@@ -47,6 +47,7 @@ nlohmann::json EventJson(const JudgedEvent& e) {
                       {"gt_distance_m", e.gt_distance_m},
                       {"where", {e.where_W.x, e.where_W.y}}};
   if (!e.reason.empty()) j["reason"] = e.reason;
+  if (e.contradiction >= 0) j["contradiction"] = e.contradiction;
   if (e.kind != "rejected") {
     j["match_error_m"] = e.match_error_m;
     j["match_error_deg"] = e.match_error_deg;

@@ -31,6 +31,7 @@ struct JudgedEvent {
   double transform_error_deg = 0;  // merges: deg
   double drift_m = 0;              // merges: error of the current reference's estimate then, m
   double drift_deg = 0;            // merges: deg
+  double contradiction = -1;       // merges and merges refused for it: [0, 1] (nav MapperEvent), -1 = not checked
   std::vector<double> posterior_all;  // merges: [new place, node 0, node 1, ...]
 };
 

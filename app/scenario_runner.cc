@@ -286,6 +286,7 @@ Result<RunReport> Runner::Evaluate(const ScenarioRun& run, const RunOutput& r,
     j.matched_reference = e.matched;
     j.posterior = e.posterior;
     j.reason = e.reason;
+    j.contradiction = e.contradiction;
     const Pose2 here = r.truth.At(e.stamp);
     j.where_W = {here.x, here.y};
     const Pose2 there = truth_of(e.map, e.matched);

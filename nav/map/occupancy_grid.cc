@@ -125,4 +125,37 @@ MapAgreement CompareGrids(const OccupancyGrid& a, const OccupancyGrid& b) {
   return m;
 }
 
+MapConsistency CheckMapConsistency(const OccupancyGrid& grid, const std::vector<Pose2>& X_MB,
+                                   const std::vector<LaserScan>& scans) {
+  MapConsistency m;
+  const double res = grid.resolution();
+  for (size_t k = 0; k < scans.size() && k < X_MB.size(); ++k) {
+    const LaserScan& scan = scans[k];
+    if (!X_MB[k].IsFinite()) continue;
+    const Pose2 X_ML = X_MB[k] * scan.X_BL;
+    for (size_t i = 0; i < scan.ranges.size(); ++i) {
+      const float r = scan.ranges[i];
+      if (!std::isfinite(r) || r > grid.max_range()) continue;
+      const double a = scan.BeamAngle(i);
+      const Point2 end = X_ML * Point2{r * std::cos(a), r * std::sin(a)};
+      const int c = static_cast<int>(std::floor((end.x - grid.min_x()) / res));
+      const int row = static_cast<int>(std::floor((end.y - grid.min_y()) / res));
+      if (c < 0 || row < 0 || c >= grid.width() || row >= grid.height()) continue;
+      if (grid.At(c, row) == OccupancyGrid::Cell::kUnknown) continue;
+      bool occupied = false;
+      for (int dr = -1; dr <= 1 && !occupied; ++dr) {
+        for (int dc = -1; dc <= 1 && !occupied; ++dc) {
+          const int cc = c + dc, rr = row + dr;
+          occupied = cc >= 0 && rr >= 0 && cc < grid.width() && rr < grid.height() &&
+                     grid.At(cc, rr) == OccupancyGrid::Cell::kOccupied;
+        }
+      }
+      (occupied ? m.occupied_hits : m.free_hits) += 1;
+    }
+  }
+  const int64_t total = m.occupied_hits + m.free_hits;
+  m.contradiction = total > 0 ? static_cast<double>(m.free_hits) / static_cast<double>(total) : 0.0;
+  return m;
+}
+
 }  // namespace omnimerge::nav

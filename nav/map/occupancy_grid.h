@@ -39,6 +39,7 @@ class OccupancyGrid {
   double resolution() const { return options_.resolution_m; }
   double min_x() const { return min_x_; }
   double min_y() const { return min_y_; }
+  double max_range() const { return options_.max_range_m; }
   Cell At(int col, int row) const;  // row 0 = min_y
   Cell AtPoint(double x, double y) const;  // unknown outside
   float LogOdds(int col, int row) const { return log_odds_[Index(col, row)]; }
@@ -67,5 +68,21 @@ struct MapAgreement {
   double acceptance_index = 0;  // omega
 };
 MapAgreement CompareGrids(const OccupancyGrid& a, const OccupancyGrid& b);
+
+// How scans from another map agree with `grid` once posed in its frame
+// (X_MB: their base poses in the grid's frame M), read as the
+// scan-correlation evidence of seed 002 at the level of cells: a beam end
+// (range within the grid's max_range) on a cell the grid knows counts as an
+// occupied hit when an occupied cell lies within one cell of it (the grid's
+// own discretisation), else as a free hit, a contradiction (the grid saw
+// through that spot). contradiction = free / (free + occupied), 0 when no
+// beam end lands on known space.
+struct MapConsistency {
+  int64_t occupied_hits = 0;
+  int64_t free_hits = 0;
+  double contradiction = 0;
+};
+MapConsistency CheckMapConsistency(const OccupancyGrid& grid, const std::vector<Pose2>& X_MB,
+                                   const std::vector<LaserScan>& scans);
 
 }  // namespace omnimerge::nav

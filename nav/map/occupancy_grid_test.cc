@@ -70,6 +70,36 @@ TEST(AcceptanceIndex, OneForIdenticalMapsAndFallsWithMisalignment) {
   EXPECT_GE(disagree, 160);
 }
 
+// A box room seen from poses in one map, and scans of the same room posed in
+// that map's frame: correctly posed, the beam ends land on the grid's walls
+// (contradiction near 0, up to the one-cell tolerance and grazing beams);
+// posed 1.5 m off, the near walls fall inside space the grid saw as free.
+TEST(MapConsistency, NearZeroWhenPosedRightLargeWhenOff) {
+  GridOptions o;
+  o.max_range_m = 8;
+  const std::vector<Pose2> poses = {{1.5, 1.0, 0}, {2.5, 1.2, 0.5}, {4.0, 1.0, 2.0}};
+  std::vector<LaserScan> scans;
+  for (const Pose2& p : poses) scans.push_back(BoxScan(p, 8, 4));
+  const OccupancyGrid grid = OccupancyGrid::FromScans(poses, scans, o);
+  // Scans from the north-west of the same room.
+  const std::vector<Pose2> other = {{1.0, 3.2, 0.3}, {2.0, 3.0, -1.0}};
+  std::vector<LaserScan> other_scans;
+  for (const Pose2& p : other) other_scans.push_back(BoxScan(p, 8, 4));
+  const MapConsistency right = CheckMapConsistency(grid, other, other_scans);
+  EXPECT_GT(right.occupied_hits, 500);
+  EXPECT_LT(right.contradiction, 0.02);
+  // Shifted by 1.5 m along the room, the west wall falls in free space.
+  std::vector<Pose2> shifted = other;
+  for (Pose2& p : shifted) p.x += 1.5;
+  const MapConsistency wrong = CheckMapConsistency(grid, shifted, other_scans);
+  EXPECT_GT(wrong.contradiction, 0.1);
+  EXPECT_GT(wrong.free_hits, 100);
+  // Nothing on known space: no evidence either way.
+  const MapConsistency none = CheckMapConsistency(grid, {{50, 50, 0}}, {other_scans[0]});
+  EXPECT_EQ(none.occupied_hits + none.free_hits, 0);
+  EXPECT_EQ(none.contradiction, 0);
+}
+
 TEST(GridOptions, RejectsNonsense) {
   EXPECT_FALSE((GridOptions{.resolution_m = 0}).Validate().ok());
   EXPECT_FALSE((GridOptions{.log_odds_miss = 0.1f}).Validate().ok());

@@ -39,6 +39,9 @@ Status OnlineMapperOptions::Validate() const {
   OM_RETURN_IF_ERROR(psm.Validate());
   OM_RETURN_IF_ERROR(validation_psm.Validate());
   if (merge_confirmations < 1) return InvalidArgument("merge_confirmations must be at least 1");
+  if (!(max_merge_contradiction >= 0 && max_merge_contradiction <= 1)) {
+    return InvalidArgument("max_merge_contradiction must be in [0, 1]");
+  }
   OM_RETURN_IF_ERROR(filter.Validate());
   return panorama.Validate();
 }
@@ -50,6 +53,7 @@ struct LoadedSource {
   LoadedMapState state;               // references and their covariance
   std::vector<int> node_of_reference; // -1 when the reference has no signature
   std::vector<std::optional<ShiftedSignatures>> shifted;  // per reference, when the map has them
+  std::optional<OccupancyGrid> grid;  // of its reference scans, for the merge consistency check
   bool merged = false;
 };
 
@@ -306,6 +310,33 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
   candidate = MergeCandidate{e.map, plan->X_M2M1, agrees ? candidate->agreeing + 1 : 1, k};
   if (candidate->agreeing < o.merge_confirmations) return;
   candidate.reset();
+  // The two maps must agree where both know the space (seed 002: a merge is
+  // accepted on the evidence of the whole overlap, not one place): the
+  // current map's scans, put into the loaded map's frame by X_M2M1, against
+  // the loaded map's own grid.
+  {
+    std::vector<Pose2> poses;
+    std::vector<LaserScan> scans;
+    for (size_t l = 0; l < origins.size(); ++l) {
+      if (origins[l].map >= 0) continue;
+      for (const LaserScan& sc : raw_scans[l]) {
+        poses.push_back(plan->X_M2M1 * ekf.landmark_pose(static_cast<int>(l)));
+        scans.push_back(sc);
+      }
+    }
+    const MapConsistency c = CheckMapConsistency(*src.grid, poses, scans);
+    e.contradiction = c.contradiction;
+    if (c.contradiction > o.max_merge_contradiction) {
+      e.kind = MapperEvent::Kind::kRejected;
+      char buf[160];
+      std::snprintf(buf, sizeof(buf),
+                    "maps disagree: %.0f %% of this map's beam ends fall on the loaded map's free space (at most %.0f %%)",
+                    100 * c.contradiction, 100 * o.max_merge_contradiction);
+      e.reason = buf;
+      events.push_back(std::move(e));
+      return;
+    }
+  }
   SyncLandmarks();  // nothing new expected; keeps origins aligned with the EKF
   for (size_t i = 0; i < plan->H.size(); ++i) {
     const Eigen::Vector3d& H = plan->H[i];
@@ -375,6 +406,17 @@ Status OnlineMapper::AddLoadedMap(const SavedMap& map) {
     src.state.references.push_back(r.X_MR);
   }
   src.state.covariance = map.covariance.bottomRightCorner(3 * n, 3 * n);
+  {
+    std::vector<Pose2> poses;
+    std::vector<LaserScan> scans;
+    for (const SavedReference& r : map.references) {
+      for (const LaserScan& sc : r.scans) {
+        poses.push_back(r.X_MR);
+        scans.push_back(sc);
+      }
+    }
+    src.grid = OccupancyGrid::FromScans(poses, scans, GridOptions{});
+  }
   OM_ASSIGN_OR_RETURN(SignatureDatabase db,
                       SignatureDatabase::Deserialize(map.place_database, "map '" + map.name + "'"));
   src.node_of_reference.assign(n, -1);

@@ -62,6 +62,13 @@ struct OnlineMapperOptions {
   int merge_confirmations = 3;
   double confirm_translation_m = 0.3;  // m, agreement of the X_M2M1 estimates
   double confirm_rotation_rad = 0.1;   // rad
+  // A confirmed merge is still refused when the maps contradict each other
+  // (nav/map/occupancy_grid.h CheckMapConsistency): more than this share of
+  // the current map's beam ends, put into the loaded map by the merge, land on
+  // space the loaded map saw through. Measured in the built-in floor: true
+  // merges 0.03-0.04, merges with G15 turned by 180 degrees (its benches are
+  // symmetric) 0.27-0.30.
+  double max_merge_contradiction = 0.15;  // [0, 1]
   PlaceFilterOptions filter = {.exclude_recent = 5};
   PanoramaOptions panorama;
 
@@ -84,6 +91,8 @@ struct MapperEvent {
   std::vector<double> posterior_all;  // [new place, node 0, ...] when the decision was made
   double query_ms = 0;       // ms, place-recognition query + filter for this reference
   double exhaustive_ms = 0;  // ms, merges: PSM against every reference of that map
+  double contradiction = -1; // merges (and those refused for it): share of the current map's beam ends on
+                             // the loaded map's free space, [0, 1]; -1 = not checked
 };
 
 // Where a landmark of the state came from.
