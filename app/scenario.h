@@ -43,6 +43,8 @@ struct ScenarioRun {
   std::string name;                 // unique in the scenario; maps are saved as <name>.ommap
   ScenarioStart start;
   std::vector<Point2> route;        // m, waypoints in W, driven in order
+  bool tour = false;                // no route: drive the planned tour through every reachable
+                                    // region from the start (worlds/route_planner.h), for any world
   bool loop_route = false;          // after the last waypoint, drive back to the first
   bool from_nearest = false;        // begin at the waypoint nearest the start (random starts)
   double speed_mps = 0.4;           // m/s cruise speed
@@ -55,6 +57,7 @@ struct ScenarioRun {
     v("name", name, "name");
     v("start", start, "where the run starts");
     v("route", route, "[[x, y], ...] m in W");
+    v("tour", tour, "bool: plan the route through every reachable region");
     v("loop_route", loop_route, "bool");
     v("from_nearest", from_nearest, "bool");
     v("speed", speed_mps, "m/s");

@@ -21,6 +21,7 @@
 #include "render/omni_camera.h"
 #include "render/world_scene.h"
 #include "sim/sim_robot.h"
+#include "worlds/route_planner.h"
 #include "worlds/world_loader.h"
 
 namespace omnimerge::app {
@@ -166,9 +167,15 @@ class Runner {
     }
     TeeSink tee(&tap, recorder.get());
     SensorSink& sink = recorder ? static_cast<SensorSink&>(tee) : tap;
+    std::vector<Point2> route = run.route;
+    if (run.tour) {
+      OM_ASSIGN_OR_RETURN(worlds::Tour tour, worlds::PlanTour(world_, {start.x, start.y}));
+      route = std::move(tour.waypoints);
+      spdlog::info("run '{}': tour of {:.1f} m through {} regions", run.name, tour.length_m, tour.regions.size());
+    }
     RouteDriverOptions dopt;
     dopt.cruise_mps = run.speed_mps;
-    RouteDriver driver(run.route, run.loop_route, dopt);
+    RouteDriver driver(route, run.loop_route, dopt);
     if (run.from_nearest) driver.StartNearest({start.x, start.y});
     const Duration step = Duration::FromMilliseconds(100);
     Progress progress("run " + run.name, static_cast<int64_t>(run.duration_s));

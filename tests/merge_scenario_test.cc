@@ -53,5 +53,31 @@ TEST(MergeScenario, PartialMapOfG15MergesOnceAndAccurately) {
   EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/report.html"));
 }
 
+// Any world: the planned-tour scenario on a procedural floor that is in no
+// file of the repository (seed 1234 of the generator, not the file's 77).
+TEST(MergeScenario, PlannedToursMergeInAGeneratedWorld) {
+  const std::string root = OMNIMERGE_SOURCE_DIR;
+  auto scenario = LoadScenario(root + "/scenarios/generated-tour.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  scenario->world = "generated:1234";
+  RunScenarioOptions o;
+  o.out_dir = testing::TempDir() + "/merge_generated";
+  o.scenario_dir = root + "/scenarios";
+  auto report = RunScenario(*scenario, o);
+  if (!report.ok() && report.status().code() == StatusCode::kUnavailable) {
+    GTEST_SKIP() << "no EGL here: " << report.status().message();
+  }
+  ASSERT_TRUE(report.ok()) << report.status().message();
+  EXPECT_EQ(report->Count("merge", true), 1);
+  EXPECT_EQ(report->Count("merge", false), 0);
+  EXPECT_EQ(report->Count("loop_closure", false), 0);
+  for (const JudgedEvent& e : report->events) {
+    if (e.kind != "merge") continue;
+    EXPECT_LT(e.transform_error_m, 0.1);  // as above: PSM's 2 cm / 0.5 deg over ~10 m
+    EXPECT_LT(e.transform_error_deg, 1.0);
+  }
+  EXPECT_LT(report->map_rms_error_m, 0.05);
+}
+
 }  // namespace
 }  // namespace omnimerge::app
