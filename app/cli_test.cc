@@ -2,28 +2,15 @@
 // errors with non-zero exit codes.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
-#include <memory>
 #include <string>
+
+#include "app/exec_for_tests.h"
 
 namespace {
 
-struct Outcome {
-  int code;
-  std::string out;  // stdout + stderr
-};
+using omnimerge::app::testing::Outcome;
 
-Outcome Exec(const std::string& args) {
-  const std::string cmd = std::string(OMNIMERGE_BIN) + " " + args + " 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe.get())) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  return {WEXITSTATUS(status), out};
-}
+Outcome Exec(const std::string& args) { return omnimerge::app::testing::Exec(std::string(OMNIMERGE_BIN) + " " + args); }
 
 TEST(Cli, VersionAndHelp) {
   Outcome v = Exec("--version");

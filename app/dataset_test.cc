@@ -4,30 +4,17 @@
 // system; `sweep` shards run under GNU parallel and `summarize` aggregates.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
+#include "app/exec_for_tests.h"
+
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 namespace {
 
-struct Outcome {
-  int code;
-  std::string out;  // stdout + stderr
-};
-
-Outcome Exec(const std::string& cmd) {
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen((cmd + " 2>&1").c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe.get())) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  return {WEXITSTATUS(status), out};
-}
+using omnimerge::app::testing::Exec;
+using omnimerge::app::testing::Outcome;
 
 const std::string kBin = OMNIMERGE_BIN;
 

@@ -1,6 +1,7 @@
-// Online map merging end to end (seed 000, first experiment): a partial map
+// Online map merging end to end: seed 000's first experiment (a partial map
 // of lab G15 is built by an earlier run, the robot restarts at a random place
-// in G15 and must merge with it once, correctly, with an accurate transform.
+// in G15 and must merge with it once, correctly, with an accurate transform),
+// and planned tours in a generated world.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -13,17 +14,27 @@
 namespace omnimerge::app {
 namespace {
 
-TEST(MergeScenario, PartialMapOfG15MergesOnceAndAccurately) {
+// Runs scenarios/<file> into a temporary folder, `world` replacing its world
+// when not empty.
+Result<RunReport> RunBuiltIn(const std::string& file, const std::string& out, const std::string& world = "") {
   const std::string root = OMNIMERGE_SOURCE_DIR;
-  auto scenario = LoadScenario(root + "/scenarios/seed000-exp1.yaml");
-  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  OM_ASSIGN_OR_RETURN(Scenario scenario, LoadScenario(root + "/scenarios/" + file));
+  if (!world.empty()) scenario.world = world;
   RunScenarioOptions o;
-  o.out_dir = testing::TempDir() + "/merge_scenario";
+  o.out_dir = out;
   o.scenario_dir = root + "/scenarios";
-  auto report = RunScenario(*scenario, o);
-  if (!report.ok() && report.status().code() == StatusCode::kUnavailable) {
-    GTEST_SKIP() << "no EGL here: " << report.status().message();
+  return RunScenario(scenario, o);
+}
+
+#define SKIP_WITHOUT_EGL(report)                                                      \
+  if (!(report).ok() && (report).status().code() == StatusCode::kUnavailable) {      \
+    GTEST_SKIP() << "no EGL here: " << (report).status().message();                  \
   }
+
+TEST(MergeScenario, PartialMapOfG15MergesOnceAndAccurately) {
+  const std::string out = testing::TempDir() + "/merge_scenario";
+  auto report = RunBuiltIn("seed000-exp1.yaml", out);
+  SKIP_WITHOUT_EGL(report);
   ASSERT_TRUE(report.ok()) << report.status().message();
   EXPECT_EQ(report->Count("merge", true), 1);
   EXPECT_EQ(report->Count("merge", false), 0);
@@ -42,31 +53,22 @@ TEST(MergeScenario, PartialMapOfG15MergesOnceAndAccurately) {
   EXPECT_GT(report->acceptance_index, 0.97);
   // What it wrote: a result file with the documented fields, the saved map of
   // the earlier run (reloadable), and the report.
-  std::ifstream in(o.out_dir + "/result.json");
+  std::ifstream in(out + "/result.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   for (const char* k : {"loop_closures", "false_loop_closures", "merges", "false_merges", "missed_merges"}) {
     EXPECT_TRUE(j.at(k).is_number_integer()) << k;
   }
   EXPECT_TRUE(j.at("wall_seconds").is_number_float());
   EXPECT_EQ(j.at("merges"), 1);
-  EXPECT_TRUE(nav::LoadMap(o.out_dir + "/maps/G15-partial.ommap").ok());
-  EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/report.html"));
+  EXPECT_TRUE(nav::LoadMap(out + "/maps/G15-partial.ommap").ok());
+  EXPECT_TRUE(std::filesystem::exists(out + "/report.html"));
 }
 
 // Any world: the planned-tour scenario on a procedural floor that is in no
 // file of the repository (seed 1234 of the generator, not the file's 77).
 TEST(MergeScenario, PlannedToursMergeInAGeneratedWorld) {
-  const std::string root = OMNIMERGE_SOURCE_DIR;
-  auto scenario = LoadScenario(root + "/scenarios/generated-tour.yaml");
-  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
-  scenario->world = "generated:1234";
-  RunScenarioOptions o;
-  o.out_dir = testing::TempDir() + "/merge_generated";
-  o.scenario_dir = root + "/scenarios";
-  auto report = RunScenario(*scenario, o);
-  if (!report.ok() && report.status().code() == StatusCode::kUnavailable) {
-    GTEST_SKIP() << "no EGL here: " << report.status().message();
-  }
+  auto report = RunBuiltIn("generated-tour.yaml", testing::TempDir() + "/merge_generated", "generated:1234");
+  SKIP_WITHOUT_EGL(report);
   ASSERT_TRUE(report.ok()) << report.status().message();
   EXPECT_EQ(report->Count("merge", true), 1);
   EXPECT_EQ(report->Count("merge", false), 0);
