@@ -37,12 +37,12 @@ struct SlamRun {
 };
 
 Result<SlamRun> RunSlam(const SlamArgs& a) {
-  if (a.backend != "ekf" && a.backend != "graph") {
-    return InvalidArgument("--backend must be ekf or graph, got '" + a.backend + "'");
+  if (a.backend != "ekf" && a.backend != "graph" && a.backend != "scan") {
+    return InvalidArgument("--backend must be ekf, graph or scan, got '" + a.backend + "'");
   }
   nav::EkfSlamOptions o;
   o.prep.max_range_m = a.max_range_m;
-  o.keep_scans = a.backend == "graph";
+  o.keep_scans = a.backend != "ekf";
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
   SlamRun run;
   run.slam = std::make_unique<nav::EkfSlam>(std::move(slam));
@@ -63,14 +63,21 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"matches_gated", st.matches_gated},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
-  if (a.backend == "graph") {
+  if (a.backend != "ekf") {
+    // "scan": the scan-matched steps chained (no observations, no loops): the
+    // scan-matching-only baseline of the relations benchmark.
+    nav::PoseGraphOptions go;
+    if (a.backend == "scan") {
+      go.observation_edges = false;
+      go.max_candidates = 0;
+    }
     const auto t1 = std::chrono::steady_clock::now();
-    OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g, nav::OptimizePoseGraph(*run.slam));
+    OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g, nav::OptimizePoseGraph(*run.slam, go));
     run.poses = g.poses;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
-        {"consecutive_edges", g.consecutive_edges}, {"loop_edges", g.loop_edges},
-        {"loop_candidates", g.loop_candidates}, {"final_cost", g.final_cost},
+        {"step_edges", g.step_edges}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed}, {"rounds", g.rounds},
+        {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
   }
   return run;
@@ -160,7 +167,7 @@ void Add(CommandContext& ctx) {
   CLI::App* cmd = ctx.root.add_subcommand("slam", "EKF SLAM over reference scans (PSM) on a recorded run");
   cmd->add_option("--log", a->log, "omnimerge or CARMEN log")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--backend", a->backend, "ekf | graph")->capture_default_str();
+  cmd->add_option("--backend", a->backend, "ekf | graph | scan")->capture_default_str();
   cmd->add_option("--max-range", a->max_range_m, "m, range gate")->capture_default_str();
   cmd->add_flag("--json", a->json, "pretty-print the result");
   ctx.OnRun(cmd, [a] { return RunSlamCommand(*a); });
@@ -171,7 +178,7 @@ void Add(CommandContext& ctx) {
   rel->add_option("--log", b->log, "omnimerge or CARMEN log")->required();
   rel->add_option("--relations", b->relations, "relations file (t1 t2 dx dy dz roll pitch yaw)")
       ->required();
-  rel->add_option("--backend", b->backend, "ekf | graph")->capture_default_str();
+  rel->add_option("--backend", b->backend, "ekf | graph | scan")->capture_default_str();
   rel->add_option("--max-range", b->max_range_m, "m, range gate")->capture_default_str();
   rel->add_flag("--json", b->json, "pretty-print the JSON");
   ctx.OnRun(rel, [b] { return RunRelations(*b); });

@@ -3,7 +3,10 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <set>
 
 namespace omnimerge::nav {
 namespace {
@@ -43,51 +46,62 @@ bool SqrtInfo(const Eigen::Matrix3d& cov, Eigen::Matrix3d* L) {
 }  // namespace
 
 Status PoseGraphOptions::Validate() const {
-  if (!(loop_radius_m > 0) || min_node_gap < 1 || rounds < 1 || !(huber_sigma > 0) ||
-      max_iterations < 1 || !(odometry_floor_var > 0)) {
-    return InvalidArgument("pose graph: options must be positive");
+  OM_RETURN_IF_ERROR(steps.Validate());
+  if (!(loop_radius_m > 0) || !(loop_radius_per_m >= 0) || !(max_loop_radius_m >= loop_radius_m)) {
+    return InvalidArgument("pose graph: need loop_radius > 0, loop_radius_per_m >= 0, "
+                           "max_loop_radius >= loop_radius");
+  }
+  if (loop_stride < 1 || grid_every < 1 || !(grid_step_m >= 0) || min_node_gap < 1 || max_candidates < 0 || rounds < 1 ||
+      max_iterations < 1) {
+    return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
+  }
+  if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) || !(huber_sigma >= 0) ||
+      !(odometry_floor_var > 0)) {
+    return InvalidArgument("pose graph: covariance scale, loss scales and floor must be > 0");
   }
   return Status::Ok();
 }
 
-Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& o) {
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o) {
   OM_RETURN_IF_ERROR(o.Validate());
-  const auto& nodes = slam.nodes();
-  if (nodes.empty()) return FailedPrecondition("pose graph: the SLAM run has no scans");
-  const int n = static_cast<int>(nodes.size());
+  const int n = static_cast<int>(in.initial.size());
+  if (n == 0) return FailedPrecondition("pose graph: no nodes");
+  if (static_cast<int>(in.stamps_s.size()) != n || static_cast<int>(in.scans.size()) != n) {
+    return InvalidArgument("pose graph: stamps, initial poses and scans must have one entry per node");
+  }
   std::vector<std::array<double, 3>> x(n);
-  for (int i = 0; i < n; ++i) x[i] = {nodes[i].X_MB.x, nodes[i].X_MB.y, nodes[i].X_MB.theta};
+  for (int i = 0; i < n; ++i) x[i] = {in.initial[i].x, in.initial[i].y, in.initial[i].theta};
+  // Path length along the initial trajectory, for the loop radius.
+  std::vector<double> path(n, 0);
+  for (int i = 1; i < n; ++i) path[i] = path[i - 1] + TranslationDistance(in.initial[i - 1], in.initial[i]);
   PoseGraphResult res;
-  ceres::Problem problem;
-  auto add = [&](int a, int b, const Pose2& z, const Eigen::Matrix3d& cov) {
+  ceres::Problem::Options po;
+  ceres::Problem problem(po);
+  std::vector<ceres::ResidualBlockId> loops;
+  auto add = [&](const PoseGraphInput::Edge& e) {
     Eigen::Matrix3d L;
-    if (a == b || !z.IsFinite() || !SqrtInfo(cov, &L)) return false;
+    if (e.a == e.b || e.a < 0 || e.b < 0 || e.a >= n || e.b >= n || !e.X_ab.IsFinite() ||
+        !SqrtInfo(e.covariance, &L)) {
+      return false;
+    }
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseError, 3, 3, 3>(
-        new RelativePoseError(z, L));
-    problem.AddResidualBlock(cost, new ceres::HuberLoss(o.huber_sigma), x[a].data(), x[b].data());
+        new RelativePoseError(e.X_ab, L));
+    ceres::LossFunction* loss = nullptr;
+    if (e.robust_loop) {
+      loss = new ceres::CauchyLoss(o.loop_cauchy_sigma);
+    } else if (o.huber_sigma > 0) {
+      loss = new ceres::HuberLoss(o.huber_sigma);
+    }
+    const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, loss, x[e.a].data(), x[e.b].data());
+    if (e.robust_loop) loops.push_back(id);
     return true;
   };
-  // Odometry between consecutive nodes.
-  for (int i = 1; i < n; ++i) {
-    Eigen::Matrix3d cov = nodes[i].odom_cov;
-    cov.diagonal().array() += o.odometry_floor_var;
-    res.odometry_edges += add(i - 1, i, nodes[i - 1].X_OB.Between(nodes[i].X_OB), cov);
+  for (const auto& e : in.edges) {
+    if (!add(e)) return InvalidArgument("pose graph: an input edge is invalid");
   }
-  // The EKF's PSM observations: node in the frame of the reference's node.
-  const auto& refs = slam.references();
-  for (const ScanObservation& ob : slam.observations()) {
-    const int rn = refs[ob.reference].node;
-    if (rn < 0 || ob.node >= n) continue;
-    res.observation_edges += add(rn, ob.node, ob.X_RB, ob.covariance);
-  }
-  const PolarScanMatcher psm(slam.options().psm);
-  if (o.consecutive_matches) {
-    for (int i = 1; i < n; ++i) {
-      if (!nodes[i - 1].scan || !nodes[i].scan) continue;
-      const PsmMatch m = psm.Match(*nodes[i - 1].scan, *nodes[i].scan,
-                                   nodes[i - 1].X_OB.Between(nodes[i].X_OB));
-      if (m.ok()) res.consecutive_edges += add(i - 1, i, m.X_RC, m.covariance);
-    }
+  // Every node must be in the problem (a node with no edge is left where it is).
+  for (int i = 0; i < n; ++i) {
+    if (!problem.HasParameterBlock(x[i].data())) problem.AddParameterBlock(x[i].data(), 3);
   }
   problem.SetParameterBlockConstant(x[0].data());
   ceres::Solver::Options so;
@@ -96,30 +110,140 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   so.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  for (int round = 1; round < o.rounds; ++round) {
-    // Loop closures between reference scans near each other in the graph.
+  res.rounds = 1;
+  const ScanStepMatcher matcher(o.steps);
+  std::set<std::pair<int, int>> tried;
+  auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
+  for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
     int added = 0;
-    for (size_t a = 0; a < refs.size(); ++a) {
-      const int na = refs[a].node;
-      if (na < 0) continue;
-      for (size_t b = a + 1; b < refs.size(); ++b) {
-        const int nb = refs[b].node;
-        if (nb < 0 || nb - na < o.min_node_gap) continue;
-        const Pose2 pa{x[na][0], x[na][1], x[na][2]}, pb{x[nb][0], x[nb][1], x[nb][2]};
-        if (TranslationDistance(pa, pb) > o.loop_radius_m) continue;
+    for (int i = o.min_node_gap; i < n; i += o.loop_stride) {
+      if (!in.scans[i]) continue;
+      const Pose2 pi = pose(i);
+      std::vector<std::pair<double, int>> cand;
+      for (int j = 0; j + o.min_node_gap <= i; ++j) {
+        if (!in.scans[j]) continue;
+        const double r = std::min(o.max_loop_radius_m,
+                                  o.loop_radius_m + o.loop_radius_per_m * (path[i] - path[j]));
+        const double d = std::hypot(x[j][0] - pi.x, x[j][1] - pi.y);
+        if (d <= r) cand.emplace_back(d, j);
+      }
+      std::sort(cand.begin(), cand.end());
+      std::vector<int> picked;
+      for (const auto& [dist, j] : cand) {
+        if (static_cast<int>(picked.size()) >= o.max_candidates) break;
+        // Spread the candidates over different passes (not neighbours of one).
+        bool near_picked = false;
+        for (int k : picked) near_picked = near_picked || std::abs(k - j) < o.min_node_gap / 2;
+        if (near_picked || tried.count({j, i})) continue;
+        picked.push_back(j);
+        tried.insert({j, i});
         ++res.loop_candidates;
-        const PsmMatch m = psm.Match(refs[a].scan, refs[b].scan, pa.Between(pb));
-        if (m.ok()) added += add(na, nb, m.X_RC, m.covariance);
+        std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(pi));
+        // A match converges from about a metre; when the radius allows a larger
+        // error, start from a grid of positions of node i (in M) around its
+        // estimate, and keep the accepted match with the smallest residual.
+        const double r = std::min(o.max_loop_radius_m,
+                                  o.loop_radius_m + o.loop_radius_per_m * (path[i] - path[j]));
+        if (!m && o.grid_step_m > 0 && r > o.grid_step_m && (i / o.loop_stride) % o.grid_every == 0) {
+          const int k = static_cast<int>(std::floor(r / o.grid_step_m));
+          for (int gx = -k; gx <= k; ++gx) {
+            for (int gy = -k; gy <= k; ++gy) {
+              if ((gx == 0 && gy == 0) || std::hypot(gx, gy) * o.grid_step_m > r) continue;
+              const Pose2 moved{pi.x + gx * o.grid_step_m, pi.y + gy * o.grid_step_m, pi.theta};
+              ++res.grid_matches;
+              std::optional<ScanStep> g = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved));
+              if (g && (!m || g->residual_m < m->residual_m)) m = g;
+            }
+          }
+        }
+        if (!m) continue;
+        PoseGraphInput::Edge e{j, i, m->X_PC, o.loop_covariance_scale * m->covariance, true};
+        if (add(e)) ++added;
       }
     }
-    res.loop_edges += added;
     if (added == 0) break;
     ceres::Solve(so, &problem, &summary);
+    ++res.rounds;
   }
+  // Loop edges the optimum does not agree with (squared whitened residual
+  // over loop_outlier_chi2, without the loss) are wrong matches: removed, and
+  // the graph solved again, until none is left.
+  for (int pass = 0; pass < 5 && !loops.empty(); ++pass) {
+    std::vector<ceres::ResidualBlockId> keep;
+    int removed = 0;
+    for (ceres::ResidualBlockId id : loops) {
+      double r[3];
+      problem.EvaluateResidualBlock(id, false, nullptr, r, nullptr);
+      if (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > o.loop_outlier_chi2) {
+        problem.RemoveResidualBlock(id);
+        ++removed;
+      } else {
+        keep.push_back(id);
+      }
+    }
+    loops.swap(keep);
+    res.loop_edges_removed += removed;
+    if (removed == 0) break;
+    ceres::Solve(so, &problem, &summary);
+    ++res.rounds;
+  }
+  res.loop_edges = static_cast<int>(loops.size());
   res.final_cost = summary.final_cost;
-  for (int i = 0; i < n; ++i) {
-    res.poses.push_back({nodes[i].stamp.seconds(), {x[i][0], x[i][1], NormalizeAngle(x[i][2])}});
+  for (int i = 0; i < n; ++i) res.poses.push_back({in.stamps_s[i], {x[i][0], x[i][1], NormalizeAngle(x[i][2])}});
+  return res;
+}
+
+Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& o) {
+  OM_RETURN_IF_ERROR(o.Validate());
+  const auto& nodes = slam.nodes();
+  if (nodes.empty()) return FailedPrecondition("pose graph: the SLAM run has no scans");
+  const int n = static_cast<int>(nodes.size());
+  PoseGraphInput in;
+  for (const ScanNode& s : nodes) {
+    in.stamps_s.push_back(s.stamp.seconds());
+    in.scans.push_back(s.scan ? &*s.scan : nullptr);
   }
+  // Consecutive steps; the initial poses are the chained steps (the EKF's
+  // poses would carry its own mistakes into the start of the optimisation).
+  const ScanStepMatcher matcher(o.steps);
+  int odometry = 0, steps = 0;
+  std::optional<Pose2> last;
+  in.initial.push_back(nodes[0].X_MB);
+  for (int i = 1; i < n; ++i) {
+    const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
+    Eigen::Matrix3d cov = nodes[i].odom_cov;
+    cov.diagonal().array() += o.odometry_floor_var;
+    ScanStep s;
+    if (in.scans[i - 1] && in.scans[i]) {
+      s = matcher.Step(*in.scans[i - 1], *in.scans[i], odom, cov, last);
+    } else {
+      s.X_PC = odom;
+      s.covariance = cov;
+    }
+    if (s.matched) {
+      ++steps;
+      last = s.X_PC;
+    } else {
+      ++odometry;
+      last.reset();
+    }
+    in.edges.push_back({i - 1, i, s.X_PC, s.covariance, false});
+    in.initial.push_back(in.initial.back() * s.X_PC);
+  }
+  int observations = 0;
+  if (o.observation_edges) {
+    const auto& refs = slam.references();
+    for (const ScanObservation& ob : slam.observations()) {
+      const int rn = refs[ob.reference].node;
+      if (rn < 0 || ob.node >= n || rn == ob.node) continue;
+      in.edges.push_back({rn, ob.node, ob.X_RB, ob.covariance, false});
+      ++observations;
+    }
+  }
+  OM_ASSIGN_OR_RETURN(PoseGraphResult res, OptimizeGraph(in, o));
+  res.odometry_edges = odometry;
+  res.step_edges = steps;
+  res.observation_edges = observations;
   return res;
 }
 

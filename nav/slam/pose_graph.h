@@ -1,40 +1,111 @@
-// Optional pose-graph back end (Ceres) over the EKF's evidence: one node per
-// processed scan, edges from wheel odometry (consecutive nodes), from every
-// accepted PSM match of a scan against a reference scan (the EKF's
-// observations), from PSM between consecutive scans, and from loop closures
-// found by PSM between reference scans that are near each other in the
-// optimised graph but not in time. Each PSM edge uses the matcher's
-// covariance; every edge has a Huber loss so one bad match cannot bend the map.
-// Needs EkfSlamOptions::keep_scans for the scan-to-scan and loop edges.
+// Pose-graph back end (Ceres) over the EKF's evidence: one node per processed
+// scan (X_MB), and edges
+//   - between consecutive nodes: the scan-matched step (nav/slam/scan_odometry.h:
+//     PSM from several guesses, so stale or jumping wheel odometry cannot
+//     turn the map), or the wheel-odometry step with an inflated covariance
+//     when no match is accepted;
+//   - the EKF's accepted PSM observations (node in the frame of the node that
+//     took the reference scan);
+//   - loop closures found by the graph itself.
+// Loop search, read as follows. After an optimisation, for every
+// `loop_stride`-th node i the older nodes j (at least `min_node_gap` nodes
+// earlier) whose optimised position lies within
+//   r_ij = loop_radius_m + loop_radius_per_m * (path length from j to i)
+// of node i's are candidates (the radius grows with the path length between
+// them because that is how the unclosed error grows; capped at
+// max_loop_radius_m), nearest first, at most `max_candidates`. Each is
+// matched by PSM from the graph's relative pose; an accepted match becomes an
+// edge with its covariance (inflated by loop_covariance_scale) and a Cauchy
+// loss of scale `loop_cauchy_sigma` (in sigmas), so a wrong match that slips
+// through PSM's checks pulls with a bounded force. Then the graph is
+// re-optimised and searched again (`rounds` times, or until no new edge),
+// so small loops closed in one round shrink the error of the larger ones
+// before they are searched again.
+// Sequential edges use a Huber loss (`huber_sigma`), the EKF's observations too.
+// Needs EkfSlamOptions::keep_scans.
 #pragma once
 
 #include <vector>
 
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
 
 namespace omnimerge::nav {
 
 struct PoseGraphOptions {
-  bool consecutive_matches = true;   // PSM between consecutive scans
-  double loop_radius_m = 2.0;        // m, reference pairs this close get a loop match
-  int min_node_gap = 30;             // nodes; closer in time are not loop candidates
-  int rounds = 2;                    // optimise, search loops, optimise again ...
-  double huber_sigma = 3.0;          // residual (in sigmas) where the loss turns linear
-  int max_iterations = 100;          // Ceres iterations per round
-  double odometry_floor_var = 1e-6;  // m^2 / rad^2 added to odometry edges
+  ScanOdometryOptions steps;          // consecutive-scan matching
+  bool observation_edges = false;     // the EKF's PSM observations as edges (off: on the MIT log
+                                      // the EKF's accepted matches include wrong ones, docs/slam.md)
+  double loop_radius_m = 1.0;         // m, base search radius
+  double loop_radius_per_m = 0.02;    // m of radius per m of path between the two nodes
+  double max_loop_radius_m = 4.0;     // m, cap
+  int loop_stride = 3;                // nodes; every loop_stride-th node searches
+  int min_node_gap = 30;              // nodes; closer in time are not loop candidates
+  int max_candidates = 3;             // matches tried per searching node
+  double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
+  int grid_every = 4;                 // only every grid_every-th searching node runs the grid
+  double loop_covariance_scale = 4.0; // factor on a loop match's covariance
+  double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
+  int rounds = 6;                     // optimise, search loops, optimise again ...
+  double loop_outlier_chi2 = 16.27;   // squared whitened residual above which a loop edge is dropped (3 dof, 99.9 %)
+  double huber_sigma = 0;             // sigmas, where sequential/observation losses turn linear (0 = plain least squares)
+  int max_iterations = 100;           // Ceres iterations per round
+  double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
 
   Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("steps", steps, "consecutive-scan matching");
+    v("observation_edges", observation_edges, "bool");
+    v("loop_radius", loop_radius_m, "m");
+    v("loop_radius_per_m", loop_radius_per_m, "m/m");
+    v("max_loop_radius", max_loop_radius_m, "m");
+    v("loop_stride", loop_stride, "nodes");
+    v("min_node_gap", min_node_gap, "nodes");
+    v("max_candidates", max_candidates, "matches");
+    v("grid_step", grid_step_m, "m");
+    v("grid_every", grid_every, "searching nodes");
+    v("loop_covariance_scale", loop_covariance_scale, "factor");
+    v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
+    v("rounds", rounds, "optimisations");
+    v("loop_outlier_chi2", loop_outlier_chi2, "chi-square");
+    v("huber_sigma", huber_sigma, "sigmas");
+    v("max_iterations", max_iterations, "iterations");
+    v("odometry_floor_var", odometry_floor_var, "m^2 or rad^2");
+  }
 };
 
 struct PoseGraphResult {
   std::vector<TimedPose> poses;   // per node, X_MB
-  int odometry_edges = 0, observation_edges = 0, consecutive_edges = 0, loop_edges = 0;
-  int loop_candidates = 0;
+  int odometry_edges = 0;         // consecutive edges from wheel odometry (no match accepted)
+  int step_edges = 0;             // consecutive edges from scan matching
+  int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
+  int loop_edges_removed = 0;     // dropped as outliers
+  int loop_candidates = 0;        // node pairs tried
+  int grid_matches = 0;           // extra matches from the start grid
+  int rounds = 0;                 // optimisations run
   double final_cost = 0;
 };
 
 // Errors: invalid options, an EKF run with no nodes.
 Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& options = {});
+
+// The graph over plain inputs (what OptimizePoseGraph builds from an EkfSlam;
+// exposed for tests): per node a stamp, an initial pose, an optional scan;
+// consecutive steps given; observations as extra edges.
+struct PoseGraphInput {
+  std::vector<double> stamps_s;             // s, per node
+  std::vector<Pose2> initial;               // X_MB per node
+  std::vector<const PolarScan*> scans;      // per node, nullptr when none (no loop search there)
+  struct Edge {
+    int a = 0, b = 0;
+    Pose2 X_ab;                             // node b in node a's frame
+    Eigen::Matrix3d covariance;             // of (x m, y m, theta rad)
+    bool robust_loop = false;               // Cauchy (loop) instead of Huber
+  };
+  std::vector<Edge> edges;
+};
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& input, const PoseGraphOptions& options);
 
 }  // namespace omnimerge::nav

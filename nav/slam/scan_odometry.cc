@@ -1,0 +1,90 @@
+#include "nav/slam/scan_odometry.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+namespace omnimerge::nav {
+
+Status ScanOdometryOptions::Validate() const {
+  OM_RETURN_IF_ERROR(psm.Validate());
+  if (!(odometry_rotation_scale > 0) || !std::isfinite(odometry_rotation_scale)) {
+    return InvalidArgument("scan odometry: odometry_rotation_scale must be > 0");
+  }
+  if (!(corridor_prior_sigma_m > 0)) return InvalidArgument("scan odometry: corridor_prior_sigma must be > 0");
+  if (!(fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) || !(fallback_sigma_theta_rad > 0)) {
+    return InvalidArgument("scan odometry: fallback_inflation >= 1 and fallback sigmas > 0");
+  }
+  return Status::Ok();
+}
+
+ScanStepMatcher::ScanStepMatcher(const ScanOdometryOptions& options)
+    : options_(options), psm_(options.psm) {}
+
+std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const PolarScan& cur,
+                                                   const Pose2& guess) const {
+  const PsmMatch m = psm_.Match(ref, cur, guess);
+  if (!m.ok()) return std::nullopt;
+  ScanStep s;
+  s.X_PC = m.X_RC;
+  s.covariance = m.covariance;
+  s.matched = true;
+  s.residual_m = m.mean_residual_m;
+  s.corridor = m.corridor;
+  return s;
+}
+
+ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom,
+                               const Eigen::Matrix3d& odom_cov,
+                               const std::optional<Pose2>& last_step) const {
+  Pose2 guesses[3] = {odom, last_step.value_or(odom), Pose2::Identity()};
+  guesses[0].theta = NormalizeAngle(odom.theta * options_.odometry_rotation_scale);
+  std::optional<ScanStep> best;
+  for (int g = 0; g < 3; ++g) {
+    if (g == 1 && !last_step) continue;
+    bool dup = false;  // the same guess twice gives the same answer
+    for (int h = 0; h < g; ++h) {
+      dup = dup || (TranslationDistance(guesses[g], guesses[h]) < 0.01 &&
+                    RotationDistance(guesses[g], guesses[h]) < 0.01);
+    }
+    if (dup) continue;
+    std::optional<ScanStep> s = MatchFrom(ref, cur, guesses[g]);
+    if (!s) continue;
+    s->guess = g;
+    if (!best || s->residual_m < best->residual_m - 1e-6) best = s;
+  }
+  if (best && best->corridor) {
+    const Pose2 prior = last_step.value_or(odom);
+    Eigen::Matrix3d info_s;
+    const Eigen::Matrix3d C = 0.5 * (best->covariance + best->covariance.transpose());
+    info_s = C.inverse();
+    if (info_s.allFinite()) {
+      const double ip = 1.0 / (options_.corridor_prior_sigma_m * options_.corridor_prior_sigma_m);
+      Eigen::Matrix3d info = info_s;
+      info(0, 0) += ip;
+      info(1, 1) += ip;
+      const Eigen::Vector3d zs(best->X_PC.x, best->X_PC.y, best->X_PC.theta);
+      const Eigen::Vector3d zp(prior.x, prior.y, 0);
+      Eigen::Vector3d rhs = info_s * zs;
+      rhs(0) += ip * zp(0);
+      rhs(1) += ip * zp(1);
+      const Eigen::Matrix3d cov = info.inverse();
+      const Eigen::Vector3d z = cov * rhs;
+      if (z.allFinite() && cov.allFinite()) {
+        best->X_PC = {z(0), z(1), NormalizeAngle(z(2))};
+        best->covariance = 0.5 * (cov + cov.transpose());
+      }
+    }
+  }
+  if (best) return *best;
+  ScanStep f;
+  f.X_PC = guesses[0];
+  f.covariance = options_.fallback_inflation * odom_cov;
+  f.covariance(0, 0) += options_.fallback_sigma_xy_m * options_.fallback_sigma_xy_m;
+  f.covariance(1, 1) += options_.fallback_sigma_xy_m * options_.fallback_sigma_xy_m;
+  f.covariance(2, 2) += options_.fallback_sigma_theta_rad * options_.fallback_sigma_theta_rad;
+  f.matched = false;
+  f.guess = 0;
+  return f;
+}
+
+}  // namespace omnimerge::nav

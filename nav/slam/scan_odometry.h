@@ -1,0 +1,79 @@
+// Scan-matched odometry: the motion between consecutive scans measured by
+// PSM (nav/scan/psm.h).
+//
+// Why not just start PSM from wheel odometry: in CARMEN logs the odometry
+// pose attached to a scan can be stale (the same pose for several scans, then
+// one jump: the MIT CSAIL log has such drop-outs of up to 1 s and 50 degrees)
+// and its rotation can be scaled wrongly. A match started from a stale or
+// jumped guess either fails or converges to the guess's side, and one such
+// step turns the whole map. So each step is matched from several guesses:
+//   - the wheel-odometry increment (rotation multiplied by `odometry_rotation_scale`),
+//   - the previous scan-matched increment (constant velocity),
+//   - no motion,
+// and the accepted match with the smallest residual is kept.
+// In a corridor PSM cannot measure the motion along it (its covariance says
+// so, psm.h); the step then is fused (information form) with a translation
+// prior: the previous step (constant velocity), or the odometry step when
+// there is none, with `corridor_prior_sigma_m` per axis and no information on
+// the rotation. Read as the constant-velocity motion model; the wheel
+// odometry is not used for it because its stale/jumping poses are what this
+// class guards against. When every guess fails, the step is the
+// odometry increment with the wheel-error covariance inflated by
+// `fallback_inflation` and `matched` false.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+
+#include "nav/scan/psm.h"
+
+namespace omnimerge::nav {
+
+struct ScanOdometryOptions {
+  PsmOptions psm;
+  double odometry_rotation_scale = 1.0;   // factor applied to the odometry rotation of a guess
+  double corridor_prior_sigma_m = 0.1;    // m, per axis, the prior fused into corridor steps
+  double fallback_inflation = 100.0;      // odometry covariance factor when no match is accepted
+  double fallback_sigma_xy_m = 0.05;      // m, at least this for a fallback step ...
+  double fallback_sigma_theta_rad = 0.05; // rad
+
+  Status Validate() const;
+  template <typename V>
+  void Fields(V& v) {
+    v("psm", psm, "polar scan matching");
+    v("odometry_rotation_scale", odometry_rotation_scale, "factor");
+    v("corridor_prior_sigma", corridor_prior_sigma_m, "m");
+    v("fallback_inflation", fallback_inflation, "factor");
+    v("fallback_sigma_xy", fallback_sigma_xy_m, "m");
+    v("fallback_sigma_theta", fallback_sigma_theta_rad, "rad");
+  }
+};
+
+struct ScanStep {
+  Pose2 X_PC;            // current base in the previous scan's base (m, rad)
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x m, y m, theta rad)
+  bool matched = false;  // false: odometry fallback
+  int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion
+  double residual_m = 0; // m, PSM's mean |range residual| of the winner
+  bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
+};
+
+class ScanStepMatcher {
+ public:
+  explicit ScanStepMatcher(const ScanOdometryOptions& options);
+  // Best match of cur against ref from the guesses above; `odom_X_PC` is the
+  // wheel-odometry increment and `odom_cov` its covariance (x, y, theta).
+  ScanStep Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom_X_PC,
+                const Eigen::Matrix3d& odom_cov, const std::optional<Pose2>& last_step) const;
+  // One PSM match from one guess (also used for loop closures); nullopt when
+  // PSM rejects it.
+  std::optional<ScanStep> MatchFrom(const PolarScan& ref, const PolarScan& cur,
+                                    const Pose2& guess) const;
+  const ScanOdometryOptions& options() const { return options_; }
+
+ private:
+  ScanOdometryOptions options_;
+  PolarScanMatcher psm_;
+};
+
+}  // namespace omnimerge::nav
