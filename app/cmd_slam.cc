@@ -40,7 +40,9 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   if (a.backend != "ekf" && a.backend != "graph" && a.backend != "scan") {
     return InvalidArgument("--backend must be ekf, graph or scan, got '" + a.backend + "'");
   }
-  nav::EkfSlamOptions o;
+  // Recorded runs (CARMEN logs above all) have odometry that can be stale or
+  // jump: the scan-matched step is the prediction (docs/slam.md).
+  nav::EkfSlamOptions o = nav::LaserLogSlamOptions();
   o.prep.max_range_m = a.max_range_m;
   o.keep_scans = a.backend != "ekf";
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
@@ -61,6 +63,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"matches_tried", st.matches_tried},
               {"matches_ok", st.matches_ok},
               {"matches_gated", st.matches_gated},
+              {"grid_searches", st.grid_searches},
+              {"step_fallbacks", st.step_fallbacks},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
   if (a.backend != "ekf") {

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace omnimerge::nav {
 namespace {
@@ -49,6 +50,12 @@ Status EkfSlamOptions::Validate() const {
     return InvalidArgument("slam: reference_spacing and reference_rotation must be > 0");
   }
   if (!(reobserve_radius_m > 0)) return InvalidArgument("slam: reobserve_radius must be > 0");
+  if (!(search_gate_sigma >= 0) || !(grid_sigma_threshold_m > 0) || !(grid_step_m > 0) ||
+      grid_max_starts < 1) {
+    return InvalidArgument("slam: need search_gate_sigma >= 0, grid_sigma_threshold > 0, "
+                           "grid_step > 0, grid_max_starts >= 1");
+  }
+  OM_RETURN_IF_ERROR(steps.Validate());
   if (max_matches_per_scan < 1) return InvalidArgument("slam: max_matches_per_scan must be >= 1");
   if (!(update_min_travel_m >= 0) || !(update_min_rotation_rad >= 0)) {
     return InvalidArgument("slam: update_min_travel and update_min_rotation must be >= 0");
@@ -58,12 +65,23 @@ Status EkfSlamOptions::Validate() const {
   return Status::Ok();
 }
 
+EkfSlamOptions LaserLogSlamOptions() {
+  EkfSlamOptions o;
+  o.scan_prediction = true;
+  o.steps.psm.min_sigma_theta_rad = 0.005;
+  o.psm.min_sigma_xy_m = 0.01;
+  o.psm.min_sigma_theta_rad = 0.004;
+  o.max_matches_per_scan = 3;
+  return o;
+}
+
 Result<EkfSlam> EkfSlam::Create(const EkfSlamOptions& options) {
   OM_RETURN_IF_ERROR(options.Validate());
   return EkfSlam(options);
 }
 
-EkfSlam::EkfSlam(const EkfSlamOptions& options) : options_(options), psm_(options.psm) {
+EkfSlam::EkfSlam(const EkfSlamOptions& options)
+    : options_(options), psm_(options.psm), steps_(options.steps) {
   Reserve(3 + 3 * 64);
   x_.setZero();
   P_.setZero();
@@ -98,7 +116,38 @@ void EkfSlam::AddOdometry(const Odometry& odometry) {
     ++stats_.scans_ignored;  // a broken odometry message: skipped, never fused
     return;
   }
-  Predict(odometry.left_m, odometry.right_m);
+  if (options_.scan_prediction) {
+    TrackOdometry(odometry.left_m, odometry.right_m);
+  } else {
+    Predict(odometry.left_m, odometry.right_m);
+  }
+}
+
+void EkfSlam::PredictStep(const Pose2& u, const Eigen::Matrix3d& C) {
+  if (!u.IsFinite() || !C.allFinite()) return;
+  const double th = x_(0), c = std::cos(th), s = std::sin(th);
+  // F = d(theta, x, y)' / d(theta, x, y); G = d(theta, x, y)' / d(u_x, u_y, u_theta).
+  Eigen::Matrix3d F = Eigen::Matrix3d::Identity();
+  F(1, 0) = -s * u.x - c * u.y;
+  F(2, 0) = c * u.x - s * u.y;
+  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+  G(0, 2) = 1;
+  G(1, 0) = c;
+  G(1, 1) = -s;
+  G(2, 0) = s;
+  G(2, 1) = c;
+  x_(0) = NormalizeAngle(th + u.theta);
+  x_(1) += c * u.x - s * u.y;
+  x_(2) += s * u.x + c * u.y;
+  const int m = n_ - 3;
+  P_.topLeftCorner<3, 3>() = F * P_.topLeftCorner<3, 3>() * F.transpose() + G * C * G.transpose();
+  if (m > 0) {
+    P_.block(0, 3, 3, m) = F * P_.block(0, 3, 3, m);
+    P_.block(3, 0, m, 3) = P_.block(0, 3, 3, m).transpose();
+  }
+  P_.topLeftCorner<3, 3>() = 0.5 * (P_.topLeftCorner<3, 3>() + P_.topLeftCorner<3, 3>().transpose()).eval();
+  travel_since_update_ += std::hypot(u.x, u.y);
+  turn_since_update_ += std::abs(u.theta);
 }
 
 void EkfSlam::Predict(double dl, double dr) {
@@ -138,7 +187,20 @@ void EkfSlam::Predict(double dl, double dr) {
     P_.block(3, 0, m, 3) = P_.block(0, 3, 3, m).transpose();
   }
   P_.topLeftCorner<3, 3>() = 0.5 * (P_.topLeftCorner<3, 3>() + P_.topLeftCorner<3, 3>().transpose()).eval();
+  travel_since_update_ += std::abs(ds);
+  turn_since_update_ += std::abs(dth);
+  TrackOdometry(dl, dr);
+}
 
+void EkfSlam::TrackOdometry(double dl, double dr) {
+  if (!std::isfinite(dl) || !std::isfinite(dr)) return;
+  const WheelNoise& w = options_.odometry;
+  const double b = w.wheel_base_m;
+  const double ds = 0.5 * (dl + dr), dth = (dr - dl) / b;
+  const double dth_dl = -1 / b, dth_dr = 1 / b, dth_db = -(dr - dl) / (b * b);
+  const Eigen::Vector3d q(w.left_var_per_m * std::abs(dl) + w.floor_var,
+                          w.right_var_per_m * std::abs(dr) + w.floor_var,
+                          w.base_var_per_m * std::abs(ds) + w.floor_var);
   // Odometry frame pose and the step covariance since the last node, for the graph.
   const Pose2 step{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
   Eigen::Matrix3d Gl;  // d(step x, y, theta) / d(left, right, base)
@@ -162,8 +224,6 @@ void EkfSlam::Predict(double dl, double dr) {
   odom_cov_since_node_ = J1 * odom_cov_since_node_ * J1.transpose() +
                          J2 * Gl * q.asDiagonal() * Gl.transpose() * J2.transpose();
   X_OB_ = X_OB_ * step;
-  travel_since_update_ += std::abs(ds);
-  turn_since_update_ += std::abs(dth);
 }
 
 bool EkfSlam::Update(int ref, const Pose2& z, const Eigen::Matrix3d& R, double gate) {
@@ -258,9 +318,81 @@ bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, do
   return true;
 }
 
+void EkfSlam::PredictRelative(int r, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy) const {
+  const int k = 3 + 3 * r;
+  const double th = x_(0), c = std::cos(th), s = std::sin(th);
+  const double dx = x_(k) - x_(1), dy = x_(k + 1) - x_(2);
+  *h_xy = Eigen::Vector2d(dx * c + dy * s, -dx * s + dy * c);
+  // Rows x, y of Eq. (2)'s H over (theta, x, y) and (x_L, y_L).
+  Eigen::Matrix<double, 2, 3> Hv;
+  Hv << -dx * s + dy * c, -c, -s,  //
+      -dx * c - dy * s, s, -c;
+  Eigen::Matrix2d HL;
+  HL << c, s, -s, c;
+  const Eigen::Matrix3d Pvv = P_.topLeftCorner<3, 3>();
+  const Eigen::Matrix<double, 3, 2> Pvl = P_.block<3, 2>(0, k);
+  const Eigen::Matrix2d Pll = P_.block<2, 2>(k, k);
+  const Eigen::Matrix2d cross = Hv * Pvl * HL.transpose();
+  *S_xy = Hv * Pvv * Hv.transpose() + cross + cross.transpose() + HL * Pll * HL.transpose();
+}
+
+bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
+                             const Eigen::Matrix2d& S_R, double gate) {
+  ++stats_.grid_searches;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (S_R + S_R.transpose()));
+  const Eigen::Vector2d sd = es.eigenvalues().cwiseMax(0).cwiseSqrt() * options_.search_gate_sigma;
+  int ka = static_cast<int>(std::floor(sd(1) / options_.grid_step_m));
+  int kb = static_cast<int>(std::floor(sd(0) / options_.grid_step_m));
+  double step = options_.grid_step_m;
+  while ((2 * ka + 1) * (2 * kb + 1) > options_.grid_max_starts) {  // thin to fit
+    step *= 1.25;
+    ka = static_cast<int>(std::floor(sd(1) / step));
+    kb = static_cast<int>(std::floor(sd(0) / step));
+  }
+  std::optional<PsmMatch> best;
+  for (int a = -ka; a <= ka; ++a) {
+    for (int b = -kb; b <= kb; ++b) {
+      const Eigen::Vector2d off = es.eigenvectors().col(1) * (a * step) + es.eigenvectors().col(0) * (b * step);
+      const Pose2 g{guess.x + off.x(), guess.y + off.y(), guess.theta};
+      ++stats_.matches_tried;
+      PsmMatch m = psm_.Match(refs_[r].scan, scan, g);
+      if (!m.ok()) {
+        ++stats_.match_failures[PsmOutcomeName(m.outcome)];
+        continue;
+      }
+      if (!best || m.mean_residual_m < best->mean_residual_m) best = std::move(m);
+    }
+  }
+  if (!best) return false;
+  const Pose2 z = best->X_RC.Inverse();
+  const Eigen::Matrix3d J = InverseJacobian(best->X_RC);
+  if (!Update(r, z, J * best->covariance * J.transpose(), gate)) {
+    ++stats_.matches_gated;
+    return false;
+  }
+  ++stats_.matches_ok;
+  observations_.push_back({static_cast<int>(nodes_.size()), r, best->X_RC, best->covariance});
+  return true;
+}
+
 void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   ++stats_.scans;
   const int node = static_cast<int>(nodes_.size());
+  if (options_.scan_prediction) {
+    if (last_scan_) {
+      Eigen::Matrix3d oc = odom_cov_since_node_;
+      oc.diagonal().array() += 1e-6;
+      const ScanStep st = steps_.Step(*last_scan_, scan, X_OB_last_node_.Between(X_OB_), oc, last_step_);
+      if (st.matched) {
+        last_step_ = st.X_PC;
+      } else {
+        last_step_.reset();
+        ++stats_.step_fallbacks;
+      }
+      PredictStep(st.X_PC, st.covariance);
+    }
+    last_scan_ = scan;
+  }
   // Caller-supplied loop closures first (they may move the robot a lot).
   for (const auto& [r, heading] : pending_loops_) {
     LoopClosureAttempt a{r, node, false, ""};
@@ -282,21 +414,42 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   double nearest_matched = std::numeric_limits<double>::infinity();
   double nearest_turn = 0;
   if (update_now && landmarks() > 0) {
-    // Nearby references by predicted distance; the newest always first.
-    std::vector<std::pair<double, int>> cand;
-    for (int i = 0; i < landmarks(); ++i) {
-      const double d = TranslationDistance(landmark_pose(i), X_MB);
-      if (d <= options_.reobserve_radius_m || i == landmarks() - 1) cand.emplace_back(d, i);
-    }
-    std::sort(cand.begin(), cand.end());
+    // References the robot may be within matching range of, given the
+    // covariance (header); nearest in sigmas first, the newest always first.
+    std::vector<std::tuple<double, int, Eigen::Matrix2d>> cand;
     const int newest = landmarks() - 1;
-    std::stable_partition(cand.begin(), cand.end(), [&](auto& p) { return p.second == newest; });
+    for (int i = 0; i < landmarks(); ++i) {
+      Eigen::Vector2d h;
+      Eigen::Matrix2d S;
+      PredictRelative(i, &h, &S);
+      const double d = h.norm();
+      const double beyond = std::max(0.0, d - options_.reobserve_radius_m);
+      const Eigen::Vector2d u = d > 1e-9 ? Eigen::Vector2d(h / d) : Eigen::Vector2d(1, 0);
+      const double sd = std::sqrt(std::max(u.dot(S * u), 1e-12));
+      const double k = beyond / sd;
+      if (i == newest || beyond <= 0 || k <= options_.search_gate_sigma) {
+        cand.emplace_back(i == newest ? -1.0 : k + d * 1e-6, i, S);
+      }
+    }
+    std::sort(cand.begin(), cand.end(),
+              [](const auto& a, const auto& b) { return std::get<0>(a) < std::get<0>(b); });
     int tried = 0;
-    for (const auto& [d, i] : cand) {
+    for (const auto& [key, i, S] : cand) {
       if (tried >= options_.max_matches_per_scan) break;
       ++tried;
       const Pose2 guess = landmark_pose(i).Between(robot_pose());
-      if (TryObserve(i, scan, guess, options_.gate_chi2, nullptr)) {
+      // S is of the reference's position in the robot frame; the start grid
+      // moves the robot in the reference frame: rotate by the relative heading.
+      const double c = std::cos(guess.theta), sn = std::sin(guess.theta);
+      Eigen::Matrix2d Rr;
+      Rr << c, -sn, sn, c;
+      const Eigen::Matrix2d S_R = Rr * S * Rr.transpose();
+      const double big = std::sqrt(std::max(S_R.eigenvalues().real().maxCoeff(), 0.0));
+      bool ok = TryObserve(i, scan, guess, options_.gate_chi2, nullptr);
+      if (!ok && options_.search_gate_sigma > 0 && big > options_.grid_sigma_threshold_m) {
+        ok = TryObserveGrid(i, scan, guess, S_R, options_.gate_chi2);
+      }
+      if (ok) {
         const Pose2 rel = landmark_pose(i).Between(robot_pose());
         const double dist = std::hypot(rel.x, rel.y);
         if (dist < nearest_matched) {

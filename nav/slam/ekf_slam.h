@@ -30,6 +30,27 @@
 // from that guess, and only a match PSM accepts updates the filter
 // (`loop_closures()` reports each attempt).
 //
+// Re-observation search (which references a scan is matched against), read
+// as a gate on the predicted relative pose: reference i is a candidate when
+// the distance of its predicted position from the robot, less
+// `reobserve_radius_m` (the range at which PSM still matches two scans), is
+// within `search_gate_sigma` standard deviations of that distance (variance
+// u^T S_xy u, u the unit vector to it, S = H P H^T of Eq. 2), i.e. the robot
+// may be within matching range given the state covariance, however far the
+// estimate has drifted. Candidates are tried nearest (in those sigmas) first.
+// A candidate whose predicted position is more than `grid_sigma_threshold_m`
+// uncertain (largest standard deviation of S_xy) is matched from a grid of
+// starts spanning +-search_gate_sigma sigmas of S_xy (spacing
+// `grid_step_m`), PSM converging from about a metre; the accepted match
+// with the smallest residual is then gated by the innovation chi-square
+// (`gate_chi2`), which is the filter's own consistency check.
+//
+// Prediction from scan matching (`scan_prediction`): when on, wheel odometry
+// only seeds the guesses and the prediction is the scan-matched step between
+// consecutive scans with its covariance (nav/slam/scan_odometry.h: several
+// guesses, so stale or jumping odometry, as in CARMEN logs, cannot turn the
+// filter). Off (default) it is Eq. (3) with the wheel error model.
+//
 // EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
 // and hardware. Scans of the configured lasers are combined into one
 // 360-degree scan when two are configured and both arrive.
@@ -42,6 +63,7 @@
 #include <vector>
 
 #include "nav/scan/psm.h"
+#include "nav/slam/scan_odometry.h"
 #include "robot/sensor_sink.h"
 
 namespace omnimerge::nav {
@@ -71,7 +93,13 @@ struct EkfSlamOptions {
   PsmOptions psm;
   double reference_spacing_m = 0.7;    // m, new reference scan this far from matched ones
   double reference_rotation_rad = 0.9; // rad, ... or turned this much
-  double reobserve_radius_m = 2.0;     // m, references this close are re-observed
+  double reobserve_radius_m = 2.0;     // m, references this close (within the gate) are re-observed
+  double search_gate_sigma = 3.0;      // sigmas of the predicted distance (0 = fixed radius only)
+  double grid_sigma_threshold_m = 0.5; // m, above this predicted uncertainty a start grid is used
+  double grid_step_m = 0.75;           // m, spacing of that grid
+  int grid_max_starts = 49;            // starts at most per candidate (the grid is thinned to fit)
+  bool scan_prediction = false;        // predict from scan-matched steps (wheel odometry seeds only)
+  ScanOdometryOptions steps;           // for scan_prediction
   int max_matches_per_scan = 2;        // references matched per scan
   // Re-observing the same reference from almost the same pose gives errors
   // that are strongly correlated (same reference noise, same geometry); fusing
@@ -94,6 +122,12 @@ struct EkfSlamOptions {
     v("reference_spacing", reference_spacing_m, "m");
     v("reference_rotation", reference_rotation_rad, "rad");
     v("reobserve_radius", reobserve_radius_m, "m");
+    v("search_gate_sigma", search_gate_sigma, "sigmas");
+    v("grid_sigma_threshold", grid_sigma_threshold_m, "m");
+    v("grid_step", grid_step_m, "m");
+    v("grid_max_starts", grid_max_starts, "starts");
+    v("scan_prediction", scan_prediction, "bool");
+    v("steps", steps, "scan-matched steps");
     v("max_matches_per_scan", max_matches_per_scan, "references");
     v("update_min_travel", update_min_travel_m, "m");
     v("update_min_rotation", update_min_rotation_rad, "rad");
@@ -102,6 +136,13 @@ struct EkfSlamOptions {
     v("keep_scans", keep_scans, "bool");
   }
 };
+
+// The settings for recorded laser logs measured on the MIT CSAIL CARMEN log
+// (docs/slam.md): prediction from scan-matched steps (rotation floor 0.005
+// rad per step), observation floors 0.01 m and 0.004 rad (re-observations of
+// nearby references are correlated; the default floors made the filter
+// overconfident and gate out true loop closures), three matches per scan.
+EkfSlamOptions LaserLogSlamOptions();
 
 struct ReferenceScan {
   int index = 0;       // landmark index i (state rows 3 + 3i .. 5 + 3i)
@@ -136,6 +177,8 @@ struct LoopClosureAttempt {
 struct EkfSlamStats {
   int64_t scans = 0, scans_ignored = 0, odometry = 0;
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
+  int64_t grid_searches = 0;       // candidates matched from a start grid
+  int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   std::map<std::string, int64_t> match_failures;  // outcome name -> count
 };
 
@@ -150,6 +193,9 @@ class EkfSlam : public SensorSink {
 
   // Prediction with wheel distances (m); exposed for tests and simulation.
   void Predict(double left_m, double right_m);
+  // Prediction by a measured step X_PC (current base in the previous one)
+  // with covariance C of its (x m, y m, theta rad): X_MB <- X_MB * X_PC.
+  void PredictStep(const Pose2& X_PC, const Eigen::Matrix3d& C);
   // Processes one prepared scan (what AddScan does after combining).
   void ProcessScan(Time stamp, const PolarScan& scan);
   // Eq. (2) update with a measured pose z_BR of reference i in the robot
@@ -181,9 +227,19 @@ class EkfSlam : public SensorSink {
   void Reserve(int n);
   bool TryObserve(int reference, const PolarScan& scan, const Pose2& guess_RB, double gate,
                   std::string* why);
+  // TryObserve from a grid of starts around the guess (the predicted
+  // position's covariance S_xy in the reference frame).
+  bool TryObserveGrid(int reference, const PolarScan& scan, const Pose2& guess_RB,
+                      const Eigen::Matrix2d& S_xy_R, double gate);
+  // Predicted relative position of reference i and its covariance (robot frame).
+  void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy) const;
+  void TrackOdometry(double left_m, double right_m);  // X_OB_ and the step covariance only
 
   EkfSlamOptions options_;
   PolarScanMatcher psm_;
+  ScanStepMatcher steps_;
+  std::optional<PolarScan> last_scan_;   // scan_prediction: the previous processed scan
+  std::optional<Pose2> last_step_;       // scan_prediction: the previous matched step
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;  // capacity-sized; the top-left n_ x n_ block is live
   int n_ = 3;
