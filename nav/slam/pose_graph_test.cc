@@ -1,0 +1,168 @@
+#include "nav/slam/pose_graph.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+
+namespace omnimerge::nav {
+namespace {
+
+// Covariance of the (x, y) of the end of a chain of steps (x, y, theta) with
+// covariances Qs, started exactly (first-order propagation).
+Eigen::Matrix2d ChainCovariance(const std::vector<Pose2>& steps,
+                                const std::vector<Eigen::Matrix3d>& Qs) {
+  Pose2 X;
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();  // of (x, y, theta) of X
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const Pose2& u = steps[k];
+    const Eigen::Matrix3d& Q = Qs[k];
+    const double c = std::cos(X.theta), s = std::sin(X.theta);
+    Eigen::Matrix3d F = Eigen::Matrix3d::Identity();  // d(X*u)/dX
+    F(0, 2) = -s * u.x - c * u.y;
+    F(1, 2) = c * u.x - s * u.y;
+    Eigen::Matrix3d G = Eigen::Matrix3d::Identity();  // d(X*u)/du
+    G.topLeftCorner<2, 2>() << c, -s, s, c;
+    S = F * S * F.transpose() + G * Q * G.transpose();
+    X = X * u;
+  }
+  return S.topLeftCorner<2, 2>();
+}
+
+// A square of `side` steps per edge (0.5 m each, 90-degree turns at the
+// corners), driven once: node k's true pose.
+std::vector<Pose2> Square(int side) {
+  std::vector<Pose2> truth{Pose2::Identity()};
+  for (int e = 0; e < 4; ++e) {
+    for (int k = 0; k < side; ++k) {
+      const bool corner = k == side - 1;
+      truth.push_back(truth.back() * Pose2{0.5, 0, corner ? std::numbers::pi / 2 : 0});
+    }
+  }
+  return truth;
+}
+
+struct NoisyChain {
+  PoseGraphInput input;
+  std::vector<Pose2> truth;
+  Eigen::Matrix3d Q;  // step noise covariance
+};
+
+NoisyChain MakeSquare(uint32_t seed, double sigma_xy, double sigma_theta) {
+  NoisyChain c;
+  c.truth = Square(10);
+  const int n = static_cast<int>(c.truth.size());
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> N(0, 1);
+  c.Q = Eigen::Vector3d(sigma_xy * sigma_xy, sigma_xy * sigma_xy, sigma_theta * sigma_theta).asDiagonal();
+  c.input.initial.push_back(c.truth[0]);
+  for (int i = 0; i < n; ++i) {
+    c.input.stamps_s.push_back(i * 0.5);
+    c.input.scans.push_back(nullptr);
+  }
+  for (int i = 1; i < n; ++i) {
+    const Pose2 u = c.truth[i - 1].Between(c.truth[i]);
+    const Pose2 z{u.x + sigma_xy * N(rng), u.y + sigma_xy * N(rng), u.theta + sigma_theta * N(rng)};
+    c.input.edges.push_back({i - 1, i, z, c.Q, false});
+    c.input.initial.push_back(c.input.initial.back() * z);
+  }
+  return c;
+}
+
+// Bound on node k's position error in the closed loop: it is at most as
+// uncertain as the shorter of the two open chains joining it to node 0 (the
+// forward one, or the backward one through the loop edge, whose own noise is
+// negligible here). Four standard deviations of the larger axis.
+double NodeBound(const NoisyChain& c, int k, const Eigen::Matrix3d& loop_cov) {
+  const int n = static_cast<int>(c.truth.size());
+  std::vector<Pose2> fwd, bwd;
+  std::vector<Eigen::Matrix3d> qf, qb;
+  for (int i = 1; i <= k; ++i) {
+    fwd.push_back(c.truth[i - 1].Between(c.truth[i]));
+    qf.push_back(c.Q);
+  }
+  // Backward: from node n-1 (= node 0 through the loop edge) down to k; each
+  // step is the inverse of a measured one, covariance J Q J^T with J the
+  // Jacobian of the inverse.
+  for (int i = n - 1; i > k; --i) {
+    const Pose2 u = c.truth[i - 1].Between(c.truth[i]);
+    const double cs = std::cos(u.theta), sn = std::sin(u.theta);
+    Eigen::Matrix3d J;
+    J << -cs, -sn, sn * u.x - cs * u.y,  //
+        sn, -cs, cs * u.x + sn * u.y,    //
+        0, 0, -1;
+    bwd.push_back(u.Inverse());
+    qb.push_back(J * c.Q * J.transpose());
+  }
+  const Eigen::Matrix2d Sf = ChainCovariance(fwd, qf);
+  Eigen::Matrix2d Sb = ChainCovariance(bwd, qb);
+  Sb += loop_cov.topLeftCorner<2, 2>();
+  const double vf = Sf.eigenvalues().real().maxCoeff(), vb = Sb.eigenvalues().real().maxCoeff();
+  return 4 * std::sqrt(std::min(vf, vb));
+}
+
+TEST(PoseGraph, NoisySquareLoopClosesWithinTheChainBound) {
+  const double sxy = 0.02, sth = 0.01;  // m, rad per step
+  NoisyChain c = MakeSquare(7, sxy, sth);
+  const int n = static_cast<int>(c.truth.size());
+  // The last node is back at the start; the loop edge says so (exactly, with
+  // a small covariance).
+  const Eigen::Matrix3d loop_cov = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  c.input.edges.push_back({0, n - 1, c.truth[0].Between(c.truth[n - 1]), loop_cov, true});
+  const double open_end_error = TranslationDistance(c.input.initial.back(), c.truth.back());
+  // The test means something: the open chain ends outside the closed tolerance.
+  const double closed_tolerance = 4 * std::sqrt(1e-4) + 1e-3;  // m, 4 sigma of the loop edge
+  ASSERT_GT(open_end_error, closed_tolerance);
+  auto r = OptimizeGraph(c.input, PoseGraphOptions{});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(static_cast<int>(r->poses.size()), n);
+  EXPECT_EQ(r->loop_edges, 1);
+  EXPECT_EQ(r->loop_edges_removed, 0);
+  for (int k = 0; k < n; ++k) {
+    const double e = TranslationDistance(r->poses[k].pose, c.truth[k]);
+    EXPECT_LE(e, NodeBound(c, k, loop_cov)) << "node " << k;
+  }
+  // Closing the loop brings the end back to the start.
+  EXPECT_LE(TranslationDistance(r->poses.back().pose, c.truth.back()), closed_tolerance)
+      << "open chain ended " << open_end_error << " m off";
+}
+
+TEST(PoseGraph, WrongLoopEdgeIsRemovedAndTheRightOneKept) {
+  const double sxy = 0.02, sth = 0.01;
+  NoisyChain c = MakeSquare(11, sxy, sth);
+  const int n = static_cast<int>(c.truth.size());
+  const Eigen::Matrix3d loop_cov = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  c.input.edges.push_back({0, n - 1, c.truth[0].Between(c.truth[n - 1]), loop_cov, true});
+  // A wrong match: node 20 (the far corner) said to be 3 m from where it is.
+  Pose2 wrong = c.truth[5].Between(c.truth[20]);
+  wrong.x += 3;
+  c.input.edges.push_back({5, 20, wrong, loop_cov, true});
+  auto r = OptimizeGraph(c.input, PoseGraphOptions{});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->loop_edges_removed, 1);
+  EXPECT_EQ(r->loop_edges, 1);
+  for (int k = 0; k < n; ++k) {
+    EXPECT_LE(TranslationDistance(r->poses[k].pose, c.truth[k]), NodeBound(c, k, loop_cov)) << "node " << k;
+  }
+}
+
+TEST(PoseGraph, RejectsInvalidInput) {
+  PoseGraphInput in;
+  EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // no nodes
+  in.initial = {Pose2::Identity(), Pose2{1, 0, 0}};
+  in.stamps_s = {0, 1};
+  in.scans = {nullptr};
+  EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // sizes differ
+  in.scans = {nullptr, nullptr};
+  in.edges.push_back({0, 1, Pose2{1, 0, 0}, Eigen::Matrix3d::Zero(), false});
+  EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // singular covariance
+  PoseGraphOptions bad;
+  bad.loop_radius_m = 0;
+  EXPECT_FALSE(bad.Validate().ok());
+}
+
+}  // namespace
+}  // namespace omnimerge::nav
