@@ -51,9 +51,9 @@ Status EkfSlamOptions::Validate() const {
   }
   if (!(reobserve_radius_m > 0)) return InvalidArgument("slam: reobserve_radius must be > 0");
   if (!(search_gate_sigma >= 0) || !(grid_sigma_threshold_m > 0) || !(grid_step_m > 0) ||
-      grid_max_starts < 1) {
+      grid_max_starts < 1 || !(grid_min_overlap >= 0 && grid_min_overlap <= 1)) {
     return InvalidArgument("slam: need search_gate_sigma >= 0, grid_sigma_threshold > 0, "
-                           "grid_step > 0, grid_max_starts >= 1");
+                           "grid_step > 0, grid_max_starts >= 1, grid_min_overlap in [0, 1]");
   }
   OM_RETURN_IF_ERROR(steps.Validate());
   if (max_matches_per_scan < 1) return InvalidArgument("slam: max_matches_per_scan must be >= 1");
@@ -360,7 +360,13 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
         ++stats_.match_failures[PsmOutcomeName(m.outcome)];
         continue;
       }
-      if (!best || m.mean_residual_m < best->mean_residual_m) best = std::move(m);
+      // From far starts PSM also converges to aliases (a corridor's other
+      // end); they overlap the reference less than the true pose does.
+      if (m.overlap < options_.grid_min_overlap) continue;
+      if (!best || m.overlap > best->overlap + 0.02 ||
+          (m.overlap > best->overlap - 0.02 && m.mean_residual_m < best->mean_residual_m)) {
+        best = std::move(m);
+      }
     }
   }
   if (!best) return false;

@@ -41,9 +41,12 @@
 // A candidate whose predicted position is more than `grid_sigma_threshold_m`
 // uncertain (largest standard deviation of S_xy) is matched from a grid of
 // starts spanning +-search_gate_sigma sigmas of S_xy (spacing
-// `grid_step_m`), PSM converging from about a metre; the accepted match
-// with the smallest residual is then gated by the innovation chi-square
-// (`gate_chi2`), which is the filter's own consistency check.
+// `grid_step_m`), PSM converging from about a metre; of the accepted matches
+// overlapping the reference by at least `grid_min_overlap` the one with the
+// largest overlap (then smallest residual) is gated by the innovation
+// chi-square (`gate_chi2`), the filter's own consistency check. (From far
+// starts PSM also converges to aliases, e.g. further along a corridor; they
+// overlap less than the true pose, and the wide gate alone would let them in.)
 //
 // Prediction from scan matching (`scan_prediction`): when on, wheel odometry
 // only seeds the guesses and the prediction is the scan-matched step between
@@ -98,6 +101,7 @@ struct EkfSlamOptions {
   double grid_sigma_threshold_m = 0.5; // m, above this predicted uncertainty a start grid is used
   double grid_step_m = 0.75;           // m, spacing of that grid
   int grid_max_starts = 49;            // starts at most per candidate (the grid is thinned to fit)
+  double grid_min_overlap = 0.6;       // PSM overlap a grid match needs (fraction)
   bool scan_prediction = false;        // predict from scan-matched steps (wheel odometry seeds only)
   ScanOdometryOptions steps;           // for scan_prediction
   int max_matches_per_scan = 2;        // references matched per scan
@@ -126,6 +130,7 @@ struct EkfSlamOptions {
     v("grid_sigma_threshold", grid_sigma_threshold_m, "m");
     v("grid_step", grid_step_m, "m");
     v("grid_max_starts", grid_max_starts, "starts");
+    v("grid_min_overlap", grid_min_overlap, "fraction");
     v("scan_prediction", scan_prediction, "bool");
     v("steps", steps, "scan-matched steps");
     v("max_matches_per_scan", max_matches_per_scan, "references");

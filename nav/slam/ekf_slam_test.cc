@@ -221,5 +221,67 @@ TEST(EkfSlam, CallerSuppliedLoopClosureIsValidatedByPsm) {
       << "before " << before.ToString();
 }
 
+// Drives the bottom leg of LoopRoom with exact steps (small covariance), then
+// one step back to the start that the prediction gets 2.5 m wrong (sideways,
+// into the left leg of the loop, where no reference was taken), with a
+// covariance that says so (1.2 m per axis). Returns the error after the
+// scan taken there.
+double ReobserveAfterLargeError(const EkfSlamOptions& o, int* matched_start_reference) {
+  const PolygonRoom room = LoopRoom();
+  auto slam = EkfSlam::Create(o);
+  EXPECT_TRUE(slam.ok());
+  std::mt19937 rng(3);
+  const Pose2 X_WM{-2.5, -1.8, 0};  // the map frame: the first scan's pose
+  Pose2 truth = X_WM;
+  int64_t t_ns = 0;
+  auto scan_at = [&](const Pose2& X_WB) {  // front and rear: 360 degrees
+    LaserScan f = testing::CastScan(room, X_WB, testing::UrgFront(), rng);
+    LaserScan r = testing::CastScan(room, X_WB, testing::UrgRear(), rng);
+    t_ns += 100'000'000;
+    f.stamp = r.stamp = Time::FromNanoseconds(t_ns);
+    slam->AddScan("laser_front", f);
+    slam->AddScan("laser_rear", r);
+  };
+  scan_at(truth);
+  const Eigen::Matrix3d small = Eigen::Vector3d(1e-6, 1e-6, 1e-7).asDiagonal();
+  for (int k = 0; k < 17; ++k) {  // 5.1 m along the bottom leg
+    const Pose2 u{0.3, 0, 0};
+    slam->PredictStep(u, small);
+    truth = truth * u;
+    scan_at(truth);
+  }
+  // Back to near the start in one step; the prediction is 2.5 m short.
+  const Pose2 back = truth.Between(Pose2{-2.3, -1.7, 0});
+  Pose2 wrong = back;
+  wrong.y += 2.5;  // robot frame = world axes (heading 0): into the left leg, where no reference is
+  const Eigen::Matrix3d big = Eigen::Vector3d(1.2 * 1.2, 1.2 * 1.2, 1e-4).asDiagonal();
+  slam->PredictStep(wrong, big);
+  truth = truth * back;
+  scan_at(truth);
+  *matched_start_reference = 0;
+  const int last = static_cast<int>(slam->nodes().size()) - 1;
+  for (const ScanObservation& ob : slam->observations()) {
+    if (ob.node == last && ob.reference == 0) *matched_start_reference = 1;
+  }
+  return TranslationDistance(slam->robot_pose(), X_WM.Between(truth));
+}
+
+TEST(EkfSlam, ReobservationIsGatedByTheCovarianceNotAFixedRadius) {
+  EkfSlamOptions o = TestOptions(true);
+  // Predicted 2.5 m from truth and from every reference, with 1.2 m standard
+  // deviation: outside the 2 m radius, inside the 3-sigma gate.
+  int matched = 0;
+  const double gated = ReobserveAfterLargeError(o, &matched);
+  EXPECT_EQ(matched, 1);
+  // After the update the error is that of a PSM match (cm), not of the prediction.
+  EXPECT_LT(gated, 0.05);
+  // With the fixed radius only (the old behaviour) the references near the
+  // robot are not searched and the error stays.
+  o.search_gate_sigma = 0;
+  const double fixed = ReobserveAfterLargeError(o, &matched);
+  EXPECT_EQ(matched, 0);
+  EXPECT_GT(fixed, 1.0);
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
