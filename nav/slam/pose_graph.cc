@@ -51,7 +51,9 @@ Status PoseGraphOptions::Validate() const {
     return InvalidArgument("pose graph: need loop_radius > 0, loop_radius_per_m >= 0, "
                            "max_loop_radius >= loop_radius");
   }
-  if (loop_stride < 1 || grid_every < 1 || !(grid_step_m >= 0) || min_node_gap < 1 || max_candidates < 0 || rounds < 1 ||
+  if (loop_stride < 1 || grid_every < 1 || !(grid_step_m >= 0) ||
+      !(grid_min_overlap >= 0 && grid_min_overlap <= 1) || min_node_gap < 1 || max_candidates < 0 ||
+      rounds < 1 ||
       max_iterations < 1) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
   }
@@ -152,7 +154,11 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
               const Pose2 moved{pi.x + gx * o.grid_step_m, pi.y + gy * o.grid_step_m, pi.theta};
               ++res.grid_matches;
               std::optional<ScanStep> g = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved));
-              if (g && (!m || g->residual_m < m->residual_m)) m = g;
+              if (!g || g->overlap < o.grid_min_overlap) continue;
+              if (!m || g->overlap > m->overlap + 0.02 ||
+                  (g->overlap > m->overlap - 0.02 && g->residual_m < m->residual_m)) {
+                m = g;
+              }
             }
           }
         }

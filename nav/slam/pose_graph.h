@@ -14,7 +14,10 @@
 // of node i's are candidates (the radius grows with the path length between
 // them because that is how the unclosed error grows; capped at
 // max_loop_radius_m), nearest first, at most `max_candidates`. Each is
-// matched by PSM from the graph's relative pose; an accepted match becomes an
+// matched by PSM from the graph's relative pose (when that fails and the
+// radius is larger than `grid_step_m`, from a grid of starts inside it: the
+// accepted match overlapping most, at least `grid_min_overlap`, wins, since
+// aliases further along a corridor overlap less); an accepted match becomes an
 // edge with its covariance (inflated by loop_covariance_scale) and a Cauchy
 // loss of scale `loop_cauchy_sigma` (in sigmas), so a wrong match that slips
 // through PSM's checks pulls with a bounded force. Then the graph is
@@ -45,6 +48,7 @@ struct PoseGraphOptions {
   int max_candidates = 3;             // matches tried per searching node
   double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
   int grid_every = 4;                 // only every grid_every-th searching node runs the grid
+  double grid_min_overlap = 0.4;      // PSM overlap a grid match needs (fraction); the largest wins
   double loop_covariance_scale = 4.0; // factor on a loop match's covariance
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
@@ -66,6 +70,7 @@ struct PoseGraphOptions {
     v("max_candidates", max_candidates, "matches");
     v("grid_step", grid_step_m, "m");
     v("grid_every", grid_every, "searching nodes");
+    v("grid_min_overlap", grid_min_overlap, "fraction");
     v("loop_covariance_scale", loop_covariance_scale, "factor");
     v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
     v("rounds", rounds, "optimisations");

@@ -30,6 +30,7 @@ std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const P
   s.matched = true;
   s.residual_m = m.mean_residual_m;
   s.corridor = m.corridor;
+  s.overlap = m.overlap;
   return s;
 }
 

@@ -56,6 +56,7 @@ struct ScanStep {
   int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion
   double residual_m = 0; // m, PSM's mean |range residual| of the winner
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
+  double overlap = 0;    // PSM's matched fraction of the smaller scan's valid bins
 };
 
 class ScanStepMatcher {
