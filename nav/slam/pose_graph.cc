@@ -57,7 +57,8 @@ Status PoseGraphOptions::Validate() const {
       max_iterations < 1) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
   }
-  if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) || !(huber_sigma >= 0) ||
+  if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) ||
+      !(huber_sigma >= 0) ||
       !(odometry_floor_var > 0)) {
     return InvalidArgument("pose graph: covariance scale, loss scales and floor must be > 0");
   }

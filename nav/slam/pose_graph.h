@@ -24,7 +24,11 @@
 // re-optimised and searched again (`rounds` times, or until no new edge),
 // so small loops closed in one round shrink the error of the larger ones
 // before they are searched again.
-// Sequential edges use a Huber loss (`huber_sigma`), the EKF's observations too.
+// At the end, loop edges the optimum disagrees with (squared whitened residual
+// over `loop_outlier_chi2`) are removed and the graph solved again, until none
+// is. Sequential and observation edges are plain least squares by default
+// (`huber_sigma` = 0): with a Huber loss there, consistent wrong loop edges
+// could break the chain instead of showing up as outliers.
 // Needs EkfSlamOptions::keep_scans.
 #pragma once
 
@@ -53,7 +57,8 @@ struct PoseGraphOptions {
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
   double loop_outlier_chi2 = 16.27;   // squared whitened residual above which a loop edge is dropped (3 dof, 99.9 %)
-  double huber_sigma = 0;             // sigmas, where sequential/observation losses turn linear (0 = plain least squares)
+  double huber_sigma = 0;             // sigmas, where sequential/observation losses turn linear
+                                      // (0 = plain least squares)
   int max_iterations = 100;           // Ceres iterations per round
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
 
@@ -107,7 +112,7 @@ struct PoseGraphInput {
     int a = 0, b = 0;
     Pose2 X_ab;                             // node b in node a's frame
     Eigen::Matrix3d covariance;             // of (x m, y m, theta rad)
-    bool robust_loop = false;               // Cauchy (loop) instead of Huber
+    bool robust_loop = false;               // a loop edge: Cauchy loss, outlier removal
   };
   std::vector<Edge> edges;
 };
