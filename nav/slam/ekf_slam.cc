@@ -413,7 +413,6 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   }
   pending_loops_.clear();
 
-  const Pose2 X_MB = robot_pose();
   const bool update_now = landmarks() == 0 || options_.update_min_travel_m <= 0 ||
                           travel_since_update_ >= options_.update_min_travel_m ||
                           turn_since_update_ >= options_.update_min_rotation_rad;
