@@ -135,7 +135,8 @@ Status Merge(const MergeArgs& args) {
       nlohmann::json ev = {{"replayed", replayed.name}, {"loaded", g.members}, {"reference", e.reference},
                            {"matched_reference", e.matched}, {"posterior", e.posterior},
                            {"X_M2M1", {e.X_M2M1.x, e.X_M2M1.y, e.X_M2M1.theta}},
-                           {"contradiction", e.contradiction}};
+                           {"contradiction", e.contradiction},
+                           {"evidence_beams", e.evidence_beams}};
       const std::optional<Pose2> here = e.reference < static_cast<int>(truth.size()) ? truth[e.reference] : std::nullopt;
       const std::optional<Pose2> there = e.matched < static_cast<int>(g.truth.size()) ? g.truth[e.matched] : std::nullopt;
       if (here && there) {

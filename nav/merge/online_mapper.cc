@@ -326,6 +326,7 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
     }
     const MapConsistency c = CheckMapConsistency(*src.grid, poses, scans);
     e.contradiction = c.contradiction;
+    e.evidence_beams = c.occupied_hits + c.free_hits;
     if (c.contradiction > o.max_merge_contradiction) {
       e.kind = MapperEvent::Kind::kRejected;
       char buf[160];

@@ -93,6 +93,7 @@ struct MapperEvent {
   double exhaustive_ms = 0;  // ms, merges: PSM against every reference of that map
   double contradiction = -1; // merges (and those refused for it): share of the current map's beam ends on
                              // the loaded map's free space, [0, 1]; -1 = not checked
+  int64_t evidence_beams = 0;  // beam ends of that check that landed on the loaded map's known cells
 };
 
 // Where a landmark of the state came from.
