@@ -110,6 +110,14 @@ Pose2 EkfSlam::landmark_pose(int i) const {
 }
 
 void EkfSlam::AddOdometry(const Odometry& odometry) {
+  if (mode_ == 0 && !undecided_.empty()) {
+    undecided_.emplace_back(odometry);
+    return;
+  }
+  AddOdometryNow(odometry);
+}
+
+void EkfSlam::AddOdometryNow(const Odometry& odometry) {
   ++stats_.odometry;
   if (!std::isfinite(odometry.left_m) || !std::isfinite(odometry.right_m) ||
       std::abs(odometry.left_m) > 10 || std::abs(odometry.right_m) > 10) {
@@ -506,17 +514,31 @@ void EkfSlam::AddScan(std::string_view id, const LaserScan& scan) {
   if (std::find(seen_lasers_.begin(), seen_lasers_.end(), id) == seen_lasers_.end()) {
     seen_lasers_.emplace_back(id);
   }
-  // Decide single or combined from the first few scans.
+  // Decide single or combined from the first few scans; what came meanwhile
+  // is replayed in order once decided.
   if (mode_ == 0) {
     if (seen_lasers_.size() == 2 || ls.size() == 1) {
       mode_ = static_cast<int>(ls.size() == 1 ? 1 : 2);
     } else if (++scans_before_mode_ >= 4) {
       mode_ = 1;
     } else {
-      pending_scans_[std::string(id)] = scan;
+      undecided_.emplace_back(std::pair{std::string(id), scan});
       return;
     }
+    std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> queued;
+    queued.swap(undecided_);
+    for (const auto& q : queued) {
+      if (const auto* sc = std::get_if<0>(&q)) {
+        AddScanDecided(sc->first, sc->second);
+      } else {
+        AddOdometryNow(std::get<1>(q));
+      }
+    }
   }
+  AddScanDecided(id, scan);
+}
+
+void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
   if (mode_ == 1) {
     if (id != seen_lasers_.front()) {
       ++stats_.scans_ignored;

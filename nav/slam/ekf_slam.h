@@ -63,6 +63,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "nav/scan/psm.h"
@@ -266,6 +267,11 @@ class EkfSlam : public SensorSink {
   std::vector<std::string> seen_lasers_;
   int mode_ = 0;  // 0 undecided, 1 single laser, 2 combined
   int scans_before_mode_ = 0;
+  // While undecided: the scans and the odometry that came after the first
+  // scan, in arrival order, replayed once the mode is known (none is lost).
+  std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> undecided_;
+  void AddScanDecided(std::string_view sensor_id, const LaserScan& scan);
+  void AddOdometryNow(const Odometry& odometry);
 };
 
 }  // namespace omnimerge::nav

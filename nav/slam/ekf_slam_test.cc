@@ -90,6 +90,21 @@ EkfSlamOptions TestOptions(bool combined) {
   return o;
 }
 
+// Configured for two lasers, fed one: the filter learns that from the first
+// four scans, and the scans and odometry of that time are replayed in order
+// once it knows, so none is lost and the first ones sit where they were taken.
+TEST(EkfSlam, ScansWhileDecidingSingleOrCombinedAreNotLost) {
+  EkfSlamOptions o = TestOptions(true);
+  auto slam = EkfSlam::Create(o);
+  ASSERT_TRUE(slam.ok());
+  const Drive d = RunLoop(*slam, LoopRoom(), 1, 7, /*combined=*/false);
+  ASSERT_EQ(slam->nodes().size(), d.truth.size());
+  for (size_t k = 0; k < 8; ++k) {
+    // 5 cm steps, odometry noise of the filter's own wheel model: millimetres.
+    EXPECT_LT(TranslationDistance(slam->nodes()[k].X_MB, d.start.Between(d.truth[k])), 0.02) << k;
+  }
+}
+
 void CheckLoop(bool combined) {
   auto slam = EkfSlam::Create(TestOptions(combined));
   ASSERT_TRUE(slam.ok());
