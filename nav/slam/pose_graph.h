@@ -42,8 +42,8 @@ namespace omnimerge::nav {
 
 struct PoseGraphOptions {
   ScanOdometryOptions steps;          // consecutive-scan matching
-  bool observation_edges = false;     // the EKF's PSM observations as edges (off: on the MIT log
-                                      // the EKF's accepted matches include wrong ones, docs/slam.md)
+  bool observation_edges = true;      // the EKF's PSM observations as edges (measured: FR079 with noisy
+                                      // odometry 0.356 m without them, 0.028 m with; MIT 0.028 / 0.027 m)
   double loop_radius_m = 1.0;         // m, base search radius
   double loop_radius_per_m = 0.02;    // m of radius per m of path between the two nodes
   double max_loop_radius_m = 4.0;     // m, cap
