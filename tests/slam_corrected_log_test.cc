@@ -1,0 +1,130 @@
+// Laser SLAM on a second real log: the SLAM-corrected Freiburg 079 CARMEN log
+// (shared/data/laser/corrected/freiburg-079-corrected.log.gz). Its poses are
+// the reference; the odometry the filter sees is that path with seeded noise
+// on every step (the model of scripts/carmen_corrected_relations.py: 1 sigma
+// 5 % of the step forward + 1 cm, 2 % sideways + 0.5 cm, 10 % of the turn +
+// 0.01 rad), and the relations are those of the reference poses: every
+// consecutive pair plus pairs minutes apart within 2 m. Chained scan matching
+// alone ends metres off on the loop relations; the pose graph must close them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "app/log_tools.h"
+#include "nav/slam/ekf_slam.h"
+#include "nav/slam/pose_graph.h"
+#include "nav/slam/trajectory.h"
+
+namespace omnimerge::nav {
+namespace {
+
+const std::string kLog = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/corrected/freiburg-079-corrected.log.gz";
+
+struct Prepared {
+  std::string log;                  // raw-like CARMEN file
+  std::vector<Relation> relations;
+  std::vector<Relation> loops;      // the pairs minutes apart
+};
+
+// The corrected log with noisy odometry, and the reference relations.
+Prepared Prepare(uint64_t seed) {
+  Prepared p;
+  const std::string plain = ::testing::TempDir() + "/fr079-corrected.clf";
+  p.log = ::testing::TempDir() + "/fr079-noisy.clf";
+  const std::string cmd = "gzip -dc '" + kLog + "' > '" + plain + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(plain);
+  std::ofstream out(p.log);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> N(0, 1);
+  std::vector<std::pair<double, Pose2>> poses;
+  Pose2 noisy, previous;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::vector<std::string> f;
+    for (std::string w; ls >> w;) f.push_back(w);
+    if (!f.empty() && f[0] == "ODOM") continue;
+    if (f.size() < 2 || f[0] != "FLASER") {
+      out << line << "\n";
+      continue;
+    }
+    const size_t n = std::stoul(f[1]);
+    if (f.size() < n + 9) continue;
+    const Pose2 pose{std::stod(f[n + 2]), std::stod(f[n + 3]), std::stod(f[n + 4])};
+    const double t = std::stod(f[n + 8]);
+    if (poses.empty()) {
+      noisy = pose;
+    } else {
+      Pose2 u = previous.Between(pose);
+      const double d = std::hypot(u.x, u.y);
+      u.x += N(rng) * (0.05 * d + 0.01);
+      u.y += N(rng) * (0.02 * d + 0.005);
+      u.theta += N(rng) * (0.1 * std::abs(u.theta) + 0.01);
+      noisy = noisy * u;
+    }
+    previous = pose;
+    poses.emplace_back(t, pose);
+    auto text = [](double v) {
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), "%.6f", v);
+      return std::string(buf);
+    };
+    for (size_t k : {n + 2, n + 5}) {  // laser pose and odometry pose: both the noisy path
+      f[k] = text(noisy.x);
+      f[k + 1] = text(noisy.y);
+      f[k + 2] = text(noisy.theta);
+    }
+    for (size_t k = 0; k < f.size(); ++k) out << (k ? " " : "") << f[k];
+    out << "\n";
+  }
+  for (size_t i = 1; i < poses.size(); ++i) {
+    p.relations.push_back({poses[i - 1].first, poses[i].first, poses[i - 1].second.Between(poses[i].second)});
+  }
+  for (size_t i = 0; i < poses.size(); i += 5) {
+    for (size_t j = i + 100; j < poses.size(); j += 7) {
+      const Pose2 d = poses[i].second.Between(poses[j].second);
+      if (std::hypot(d.x, d.y) < 2 && std::abs(d.theta) < 0.8) {
+        p.loops.push_back({poses[i].first, poses[j].first, d});
+      }
+    }
+  }
+  p.relations.insert(p.relations.end(), p.loops.begin(), p.loops.end());
+  return p;
+}
+
+TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
+  const Prepared p = Prepare(1);
+  ASSERT_GT(p.loops.size(), 100u);
+  EkfSlamOptions o = LaserLogSlamOptions();
+  o.keep_scans = true;
+  auto slam = EkfSlam::Create(o);
+  ASSERT_TRUE(slam.ok());
+  auto robot = app::OpenRecordedRun(p.log);
+  ASSERT_TRUE(robot.ok()) << robot.status().message();
+  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  auto g = OptimizePoseGraph(*slam);
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  auto all = EvaluateRelations(g->poses, p.relations);
+  auto loops = EvaluateRelations(g->poses, p.loops);
+  ASSERT_TRUE(all.ok() && loops.ok());
+  std::printf("graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d)\n", all->translational_error_mean,
+              all->translational_error_std, all->rotational_error_mean_deg, loops->translational_error_mean,
+              loops->relations);
+  EXPECT_EQ(all->skipped, 0);
+  // docs/slam.md: 0.028 m with the script's noise; chained scan matching 0.47
+  // m, its loop relations metres off. Closed loops: within 5 cm overall and on
+  // the loop pairs.
+  EXPECT_LT(all->translational_error_mean, 0.05);
+  EXPECT_LT(loops->translational_error_mean, 0.05);
+  EXPECT_LT(all->rotational_error_mean_deg, 1.0);
+  EXPECT_GT(g->loop_edges, 0);
+}
+
+}  // namespace
+}  // namespace omnimerge::nav
