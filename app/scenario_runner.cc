@@ -23,29 +23,12 @@
 #include "sim/sim_robot.h"
 #include "worlds/route_planner.h"
 #include "worlds/world_loader.h"
+#include "worlds/world_mesh.h"
 
 namespace omnimerge::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-bool InsidePolygon(const std::vector<Point2>& poly, const Point2& p) {
-  bool in = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y > p.y) != (poly[j].y > p.y) &&
-        p.x < (poly[j].x - poly[i].x) * (p.y - poly[i].y) / (poly[j].y - poly[i].y) + poly[i].x) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
-double SegmentDistance(const worlds::Segment2& s, const Point2& p) {
-  const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
-  const double len2 = dx * dx + dy * dy;
-  const double t = len2 > 0 ? std::clamp(((p.x - s.a.x) * dx + (p.y - s.a.y) * dy) / len2, 0.0, 1.0) : 0;
-  return std::hypot(s.a.x + t * dx - p.x, s.a.y + t * dy - p.y);
-}
 
 // A start pose drawn uniformly in the region's free space (clearance 0.5 m).
 Result<Pose2> DrawStart(const worlds::World& world, const sim::SimModel& model,
@@ -61,10 +44,10 @@ Result<Pose2> DrawStart(const worlds::World& world, const sim::SimModel& model,
   for (int attempt = 0; attempt < 10000; ++attempt) {
     const Point2 p{ux(rng), uy(rng)};
     const double theta = ut(rng);
-    if (!InsidePolygon(region->polygon, p)) continue;
+    if (!worlds::PointInPolygon(region->polygon, p)) continue;
     bool clear = true;
     for (const worlds::Segment2& s : model.collision()) {
-      if (SegmentDistance(s, p) < 0.5) { clear = false; break; }
+      if (worlds::DistanceToSegment(s, p) < 0.5) { clear = false; break; }
     }
     if (clear) return Pose2{p.x, p.y, theta};
   }

@@ -11,13 +11,6 @@
 namespace omnimerge::worlds {
 namespace {
 
-double SegmentDistance(const Segment2& s, const Point2& p) {
-  const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
-  const double len2 = dx * dx + dy * dy;
-  const double t = len2 > 0 ? std::clamp(((p.x - s.a.x) * dx + (p.y - s.a.y) * dy) / len2, 0.0, 1.0) : 0;
-  return std::hypot(s.a.x + t * dx - p.x, s.a.y + t * dy - p.y);
-}
-
 struct Grid {
   int nx = 0, ny = 0;
   double x0 = 0, y0 = 0, cell = 0.1;
@@ -50,7 +43,7 @@ Grid BuildGrid(const World& world, const RoutePlannerOptions& o) {
       for (int j = j0; j <= j1; ++j) {
         for (int i = i0; i <= i1; ++i) {
           float& c = g.clearance[g.Index(i, j)];
-          c = std::min(c, static_cast<float>(SegmentDistance(s, g.Centre(g.Index(i, j)))));
+          c = std::min(c, static_cast<float>(DistanceToSegment(s, g.Centre(g.Index(i, j)))));
         }
       }
     }
@@ -96,7 +89,7 @@ void Simplify(const std::vector<Point2>& p, size_t a, size_t b, double eps, std:
   size_t at = a;
   const Segment2 s{p[a], p[b]};
   for (size_t k = a + 1; k < b; ++k) {
-    const double d = SegmentDistance(s, p[k]);
+    const double d = DistanceToSegment(s, p[k]);
     if (d > worst) { worst = d; at = k; }
   }
   if (worst > eps) {

@@ -14,12 +14,7 @@ namespace {
 
 double Clearance(const std::vector<Segment2>& segs, const Point2& p) {
   double best = 1e9;
-  for (const Segment2& s : segs) {
-    const double dx = s.b.x - s.a.x, dy = s.b.y - s.a.y;
-    const double len2 = dx * dx + dy * dy;
-    const double t = len2 > 0 ? std::clamp(((p.x - s.a.x) * dx + (p.y - s.a.y) * dy) / len2, 0.0, 1.0) : 0;
-    best = std::min(best, std::hypot(s.a.x + t * dx - p.x, s.a.y + t * dy - p.y));
-  }
+  for (const Segment2& s : segs) best = std::min(best, DistanceToSegment(s, p));
   return best;
 }
 

@@ -374,6 +374,10 @@ TriangleMesh BuildWorldMesh(const World& world, const MeshOptions& options) {
   return m;
 }
 
+double DistanceToSegment(const Segment2& s, const Point2& p) {
+  return internal::PointSegmentDistance(p, s.a, s.b);
+}
+
 std::vector<Segment2> SliceAtHeight(const World& world, double z_m, const MeshOptions& options) {
   std::vector<Segment2> out;
   const std::vector<Prism> prisms = WorldPrisms(world, options);

@@ -57,6 +57,9 @@ struct Segment2 {
   int32_t material = 0;         // index into World::materials
 };
 
+// Distance (m) from p to the segment.
+double DistanceToSegment(const Segment2& s, const Point2& p);
+
 // The whole world as triangles in W: walls extruded with their thickness and
 // cut by doors (lintels above), closed doors as panels, furniture posed, the
 // floor and (optionally) the ceiling.

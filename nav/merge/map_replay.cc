@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "nav/place/signature_database.h"
 #include "robot/differential_drive.h"
 
 namespace omnimerge::nav {
@@ -19,20 +18,8 @@ Status ReplayMap(const SavedMap& map, const RobotDescription& robot, OnlineMappe
     return FailedPrecondition("map '" + map.name +
                               "' has no shifted place signatures (section SHFT): it cannot be replayed");
   }
-  OM_ASSIGN_OR_RETURN(SignatureDatabase db, SignatureDatabase::Deserialize(map.shifted_signatures,
-                                                                           "map '" + map.name + "' SHFT"));
+  OM_ASSIGN_OR_RETURN(const std::vector<std::optional<ShiftedSignatures>> sig, DecodeShiftedSignatures(map));
   const int n = static_cast<int>(map.references.size());
-  std::vector<ShiftedSignatures> sig(n, ShiftedSignatures{std::vector<HaarSignature>(kNumShifts)});
-  std::vector<int> count(n, 0);
-  for (size_t e = 0; e < db.size(); ++e) {
-    const int64_t label = db.label(static_cast<int>(e));
-    if (label < 0 || label / kNumShifts >= n) {
-      return DataLoss("map '" + map.name + "': shifted signature " + std::to_string(e) + " has label " +
-                      std::to_string(label) + " beyond its " + std::to_string(n) + " references");
-    }
-    sig[label / kNumShifts].shifted[label % kNumShifts] = db.Get(static_cast<int>(e));
-    ++count[label / kNumShifts];
-  }
   Pose2 previous;
   for (int i = 0; i < n; ++i) {
     const SavedReference& r = map.references[i];
@@ -67,7 +54,7 @@ Status ReplayMap(const SavedMap& map, const RobotDescription& robot, OnlineMappe
     for (size_t k = 0; k < r.scans.size(); ++k) {
       mapper->AddScan(k < r.sensor_ids.size() ? r.sensor_ids[k] : "laser_front", r.scans[k]);
     }
-    if (count[i] == kNumShifts) mapper->AddReferenceSignatures(std::max(r.stamp, last), sig[i]);
+    if (sig[i]) mapper->AddReferenceSignatures(std::max(r.stamp, last), *sig[i]);
   }
   return Status::Ok();
 }

@@ -363,6 +363,33 @@ void OnlineMapper::Impl::TryMerge(MapperEvent e, int k) {
   events.push_back(std::move(e));
 }
 
+Result<std::vector<std::optional<ShiftedSignatures>>> DecodeShiftedSignatures(const SavedMap& map) {
+  const int n = static_cast<int>(map.references.size());
+  std::vector<std::optional<ShiftedSignatures>> out(n);
+  if (map.shifted_signatures.empty()) return out;
+  OM_ASSIGN_OR_RETURN(SignatureDatabase db,
+                      SignatureDatabase::Deserialize(map.shifted_signatures, "map '" + map.name + "' SHFT"));
+  std::vector<int> count(n, 0);
+  for (size_t e = 0; e < db.size(); ++e) {
+    const int64_t label = db.label(static_cast<int>(e));
+    if (label < 0 || label / kNumShifts >= n) {
+      return DataLoss("map '" + map.name + "': shifted signature " + std::to_string(e) + " has label " +
+                      std::to_string(label) + " beyond its " + std::to_string(n) + " references");
+    }
+    auto& sig = out[label / kNumShifts];
+    if (!sig) sig = ShiftedSignatures{std::vector<HaarSignature>(kNumShifts)};
+    sig->shifted[label % kNumShifts] = db.Get(static_cast<int>(e));
+    ++count[label / kNumShifts];
+  }
+  for (int i = 0; i < n; ++i) {
+    if (count[i] != 0 && count[i] != kNumShifts) {
+      return DataLoss("map '" + map.name + "': reference " + std::to_string(i) + " has " +
+                      std::to_string(count[i]) + " shifted signatures, not " + std::to_string(kNumShifts));
+    }
+  }
+  return out;
+}
+
 // ------------------------------------------------------------- OnlineMapper
 
 OnlineMapper::OnlineMapper(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -428,29 +455,7 @@ Status OnlineMapper::AddLoadedMap(const SavedMap& map) {
                       " names reference " + std::to_string(ref) + " of " + std::to_string(n));
     }
   }
-  src.shifted.assign(n, std::nullopt);
-  if (!map.shifted_signatures.empty()) {
-    OM_ASSIGN_OR_RETURN(SignatureDatabase sh, SignatureDatabase::Deserialize(
-                                                  map.shifted_signatures, "map '" + map.name + "' SHFT"));
-    std::vector<int> count(n, 0);
-    for (size_t e = 0; e < sh.size(); ++e) {
-      const int64_t label = sh.label(static_cast<int>(e));
-      const int64_t ref = label / kNumShifts, shift = label % kNumShifts;
-      if (label < 0 || ref >= n) {
-        return DataLoss("map '" + map.name + "': shifted signature " + std::to_string(e) + " names reference " +
-                        std::to_string(ref) + " of " + std::to_string(n));
-      }
-      if (!src.shifted[ref]) src.shifted[ref] = ShiftedSignatures{std::vector<HaarSignature>(kNumShifts)};
-      src.shifted[ref]->shifted[shift] = sh.Get(static_cast<int>(e));
-      ++count[ref];
-    }
-    for (int i = 0; i < n; ++i) {
-      if (count[i] != 0 && count[i] != kNumShifts) {
-        return DataLoss("map '" + map.name + "': reference " + std::to_string(i) + " has " +
-                        std::to_string(count[i]) + " shifted signatures, not " + std::to_string(kNumShifts));
-      }
-    }
-  }
+  OM_ASSIGN_OR_RETURN(src.shifted, DecodeShiftedSignatures(map));
   const int map_index = static_cast<int>(m.loaded.size());
   for (size_t e = 0; e < db.size(); ++e) {
     const int64_t ref = db.label(static_cast<int>(e));

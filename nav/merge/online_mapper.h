@@ -13,6 +13,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,11 @@ namespace omnimerge::nav {
 // whose azimuth grows with the column). tests/place_heading_test.cc renders
 // both and checks.
 double PanoramaHeadingRad(int shift);
+
+// A saved map's optional SHFT section, per reference (nullopt where the map
+// has none); DataLoss naming the map when a label lies beyond its references
+// or a reference has some but not all of the shifts.
+Result<std::vector<std::optional<ShiftedSignatures>>> DecodeShiftedSignatures(const SavedMap& map);
 
 struct OnlineMapperOptions {
   double reference_spacing_m = 0.7;   // m of travel between reference scans (seed 000)
