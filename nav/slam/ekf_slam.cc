@@ -396,13 +396,8 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
     if (last_scan_) {
       Eigen::Matrix3d oc = odom_cov_since_node_;
       oc.diagonal().array() += 1e-6;
-      const ScanStep st = steps_.Step(*last_scan_, scan, X_OB_last_node_.Between(X_OB_), oc, last_step_);
-      if (st.matched) {
-        last_step_ = st.X_PC;
-      } else {
-        last_step_.reset();
-        ++stats_.step_fallbacks;
-      }
+      const ScanStep st = steps_.Step(*last_scan_, scan, X_OB_last_node_.Between(X_OB_), oc);
+      if (!st.matched) ++stats_.step_fallbacks;
       PredictStep(st.X_PC, st.covariance);
     }
     last_scan_ = scan;

@@ -245,7 +245,6 @@ class EkfSlam : public SensorSink {
   PolarScanMatcher psm_;
   ScanStepMatcher steps_;
   std::optional<PolarScan> last_scan_;   // scan_prediction: the previous processed scan
-  std::optional<Pose2> last_step_;       // scan_prediction: the previous matched step
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;  // capacity-sized; the top-left n_ x n_ block is live
   int n_ = 3;

@@ -114,7 +114,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   res.rounds = 1;
-  const ScanStepMatcher matcher(o.steps);
+  ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
@@ -212,9 +212,8 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   }
   // Consecutive steps; the initial poses are the chained steps (the EKF's
   // poses would carry its own mistakes into the start of the optimisation).
-  const ScanStepMatcher matcher(o.steps);
+  ScanStepMatcher matcher(o.steps);
   int odometry = 0, steps = 0;
-  std::optional<Pose2> last;
   in.initial.push_back(nodes[0].X_MB);
   for (int i = 1; i < n; ++i) {
     const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
@@ -222,17 +221,15 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     cov.diagonal().array() += o.odometry_floor_var;
     ScanStep s;
     if (in.scans[i - 1] && in.scans[i]) {
-      s = matcher.Step(*in.scans[i - 1], *in.scans[i], odom, cov, last);
+      s = matcher.Step(*in.scans[i - 1], *in.scans[i], odom, cov);
     } else {
       s.X_PC = odom;
       s.covariance = cov;
     }
     if (s.matched) {
       ++steps;
-      last = s.X_PC;
     } else {
       ++odometry;
-      last.reset();
     }
     in.edges.push_back({i - 1, i, s.X_PC, s.covariance, false});
     in.initial.push_back(in.initial.back() * s.X_PC);

@@ -14,16 +14,19 @@ Status ScanOdometryOptions::Validate() const {
   if (!(fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) || !(fallback_sigma_theta_rad > 0)) {
     return InvalidArgument("scan odometry: fallback_inflation >= 1 and fallback sigmas > 0");
   }
+  if (!(odometry_gate_m > 0) || !(odometry_gate_rad > 0) || !(odometry_gate_fraction >= 0) ||
+      !std::isfinite(odometry_gate_m + odometry_gate_rad + odometry_gate_fraction)) {
+    return InvalidArgument("scan odometry: odometry gates must be > 0 and the fraction >= 0");
+  }
   return Status::Ok();
 }
 
 ScanStepMatcher::ScanStepMatcher(const ScanOdometryOptions& options)
     : options_(options), psm_(options.psm) {}
 
-std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const PolarScan& cur,
-                                                   const Pose2& guess) const {
-  const PsmMatch m = psm_.Match(ref, cur, guess);
-  if (!m.ok()) return std::nullopt;
+namespace {
+
+ScanStep FromMatch(const PsmMatch& m) {
   ScanStep s;
   s.X_PC = m.X_RC;
   s.covariance = m.covariance;
@@ -34,12 +37,35 @@ std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const P
   return s;
 }
 
+}  // namespace
+
+std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const PolarScan& cur,
+                                                   const Pose2& guess) const {
+  const PsmMatch m = psm_.Match(ref, cur, guess);
+  if (!m.ok()) return std::nullopt;
+  return FromMatch(m);
+}
+
+bool ScanStepMatcher::WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const {
+  const double f = options_.odometry_gate_fraction;
+  return TranslationDistance(odom, X_PC) <=
+             options_.odometry_gate_m + f * TranslationDistance(odom, Pose2::Identity()) &&
+         std::abs(NormalizeAngle(odom.theta - X_PC.theta)) <=
+             options_.odometry_gate_rad + f * std::abs(odom.theta);
+}
+
 ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom,
-                               const Eigen::Matrix3d& odom_cov,
-                               const std::optional<Pose2>& last_step) const {
+                               const Eigen::Matrix3d& odom_cov) {
+  const std::optional<Pose2>& last_step = last_step_;
   Pose2 guesses[3] = {odom, last_step.value_or(odom), Pose2::Identity()};
   guesses[0].theta = NormalizeAngle(odom.theta * options_.odometry_rotation_scale);
-  std::optional<ScanStep> best;
+  // Stale odometry reports no motion at all; the increment after a stale run
+  // holds the whole run (a jump). Neither says what this step did.
+  const bool stale = TranslationDistance(odom, Pose2::Identity()) < 1e-5;
+  const bool trusted = !stale && !last_odometry_stale_;
+  last_odometry_stale_ = stale;
+  std::optional<ScanStep> best, best_in_gate;
+  bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
   for (int g = 0; g < 3; ++g) {
     if (g == 1 && !last_step) continue;
     bool dup = false;  // the same guess twice gives the same answer
@@ -48,10 +74,21 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
                     RotationDistance(guesses[g], guesses[h]) < 0.01);
     }
     if (dup) continue;
-    std::optional<ScanStep> s = MatchFrom(ref, cur, guesses[g]);
-    if (!s) continue;
-    s->guess = g;
-    if (!best || s->residual_m < best->residual_m - 1e-6) best = s;
+    const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
+    const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
+    if (g == 0) odometry_guess_in_gate = in_gate;
+    if (!m.ok()) continue;
+    ScanStep s = FromMatch(m);
+    s.guess = g;
+    std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
+    if (!slot || s.residual_m < slot->residual_m - 1e-6) slot = s;
+  }
+  // A match the odometry allows wins; a match it does not is used only when
+  // the odometry's own guess went astray too (then the odometry was wrong).
+  if (best_in_gate) {
+    best = best_in_gate;
+  } else if (odometry_guess_in_gate) {
+    best.reset();
   }
   if (best && best->corridor) {
     const Pose2 prior = last_step.value_or(odom);
@@ -76,7 +113,12 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       }
     }
   }
-  if (best) return *best;
+  if (best) {
+    best->odometry_trusted = trusted;
+    last_step_ = best->X_PC;
+    return *best;
+  }
+  last_step_.reset();
   ScanStep f;
   f.X_PC = guesses[0];
   f.covariance = options_.fallback_inflation * odom_cov;
@@ -85,6 +127,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   f.covariance(2, 2) += options_.fallback_sigma_theta_rad * options_.fallback_sigma_theta_rad;
   f.matched = false;
   f.guess = 0;
+  f.odometry_trusted = trusted;
   return f;
 }
 

@@ -10,14 +10,22 @@
 //   - the wheel-odometry increment (rotation multiplied by `odometry_rotation_scale`),
 //   - the previous scan-matched increment (constant velocity),
 //   - no motion,
-// and the accepted match with the smallest residual is kept.
+// and the accepted match with the smallest residual is kept, among those the
+// odometry allows: when the odometry is trusted (this step and the one before
+// it report motion; a stale run reports none and then jumps), a match further
+// from the odometry increment than `odometry_gate_m + odometry_gate_fraction *
+// |odometry translation|` or `odometry_gate_rad + odometry_gate_fraction *
+// |odometry rotation|` is refused. Reason: with 1 m between scans (the
+// subsampled Intel and ACES logs) a corridor matched as "no motion" overlaps
+// the previous scan more, and fits better, than the true 1 m step, which the
+// odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
+// the steps. The gate is wide enough for the MIT log's rotation over-reported
+// by 25 %.
 // In a corridor PSM cannot measure the motion along it (its covariance says
 // so, psm.h); the step then is fused (information form) with a translation
-// prior: the previous step (constant velocity), or the odometry step when
-// there is none, with `corridor_prior_sigma_m` per axis and no information on
-// the rotation. Read as the constant-velocity motion model; the wheel
-// odometry is not used for it because its stale/jumping poses are what this
-// class guards against. When every guess fails, the step is the
+// prior with `corridor_prior_sigma_m` per axis and no information on the
+// rotation: the odometry increment when it is trusted, else the previous step
+// (constant velocity). When every guess fails, the step is the
 // odometry increment with the wheel-error covariance inflated by
 // `fallback_inflation` and `matched` false.
 #pragma once
@@ -36,6 +44,9 @@ struct ScanOdometryOptions {
   double fallback_inflation = 100.0;      // odometry covariance factor when no match is accepted
   double fallback_sigma_xy_m = 0.05;      // m, at least this for a fallback step ...
   double fallback_sigma_theta_rad = 0.05; // rad
+  double odometry_gate_m = 0.25;          // m, a match may differ from trusted odometry by this ...
+  double odometry_gate_rad = 0.2;         // rad ...
+  double odometry_gate_fraction = 0.3;    // ... plus this fraction of the odometry step
 
   Status Validate() const;
   template <typename V>
@@ -46,6 +57,9 @@ struct ScanOdometryOptions {
     v("fallback_inflation", fallback_inflation, "factor");
     v("fallback_sigma_xy", fallback_sigma_xy_m, "m");
     v("fallback_sigma_theta", fallback_sigma_theta_rad, "rad");
+    v("odometry_gate", odometry_gate_m, "m");
+    v("odometry_gate_rotation", odometry_gate_rad, "rad");
+    v("odometry_gate_fraction", odometry_gate_fraction, "fraction of the step");
   }
 };
 
@@ -54,18 +68,22 @@ struct ScanStep {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x m, y m, theta rad)
   bool matched = false;  // false: odometry fallback
   int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion
+  bool odometry_trusted = false;  // the odometry gate and corridor prior applied
   double residual_m = 0; // m, PSM's mean |range residual| of the winner
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
   double overlap = 0;    // PSM's matched fraction of the smaller scan's valid bins
 };
 
+// Holds the previous step (constant velocity) and whether the previous
+// odometry increment was stale; one matcher per scan sequence.
 class ScanStepMatcher {
  public:
   explicit ScanStepMatcher(const ScanOdometryOptions& options);
-  // Best match of cur against ref from the guesses above; `odom_X_PC` is the
-  // wheel-odometry increment and `odom_cov` its covariance (x, y, theta).
+  // Best match of cur against ref (the scan before it) from the guesses
+  // above; `odom_X_PC` is the wheel-odometry increment and `odom_cov` its
+  // covariance (x, y, theta).
   ScanStep Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom_X_PC,
-                const Eigen::Matrix3d& odom_cov, const std::optional<Pose2>& last_step) const;
+                const Eigen::Matrix3d& odom_cov);
   // One PSM match from one guess (also used for loop closures); nullopt when
   // PSM rejects it.
   std::optional<ScanStep> MatchFrom(const PolarScan& ref, const PolarScan& cur,
@@ -73,8 +91,12 @@ class ScanStepMatcher {
   const ScanOdometryOptions& options() const { return options_; }
 
  private:
+  bool WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const;
+
   ScanOdometryOptions options_;
   PolarScanMatcher psm_;
+  std::optional<Pose2> last_step_;  // the previous matched step; none after a fallback
+  bool last_odometry_stale_ = false;
 };
 
 }  // namespace omnimerge::nav

@@ -1,0 +1,100 @@
+#include "nav/slam/scan_odometry.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <random>
+
+#include "nav/scan/testing/polygon_room.h"
+
+namespace omnimerge::nav {
+namespace {
+
+using testing::CastScan;
+using testing::PolygonRoom;
+
+// A 40 m corridor, 2 m wide, with a 0.4 m deep door recess every `period` m
+// on one side: seen from x and from x + period it looks the same.
+PolygonRoom DoorCorridor(double period) {
+  PolygonRoom room;
+  std::vector<Point2> wall{{-20, 1}};
+  for (double x = -20 + period / 2; x < 20; x += period) {
+    wall.insert(wall.end(), {{x - 0.4, 1}, {x - 0.4, 1.4}, {x + 0.4, 1.4}, {x + 0.4, 1}});
+  }
+  wall.push_back({20, 1});
+  room.AddPolyline(wall, false);
+  room.walls.push_back({{-20, -1}, {20, -1}});
+  return room;
+}
+
+PolarScan ScanAt(const PolygonRoom& room, const Pose2& X_WB, std::mt19937& rng) {
+  const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
+  const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
+  return CombineScans({&f, &r}).value();
+}
+
+const Eigen::Matrix3d kOdomCov = Eigen::Vector3d(0.05 * 0.05, 0.02 * 0.02, 0.01 * 0.01).asDiagonal();
+
+TEST(ScanStepMatcher, AnAliasTheTrustedOdometryRulesOutIsNotTaken) {
+  // Steps of exactly one door period: "no motion" fits as well as the true
+  // step. The odometry (4 cm long) decides.
+  const double period = 1.0;
+  const PolygonRoom room = DoorCorridor(period);
+  std::mt19937 rng(11);
+  ScanStepMatcher steps{ScanOdometryOptions{}};
+  const Pose2 odom{period + 0.04, 0.01, 0.005};
+  PolarScan prev = ScanAt(room, {-5, 0, 0}, rng);
+  for (int k = 1; k <= 4; ++k) {
+    const PolarScan cur = ScanAt(room, {-5 + k * period, 0, 0}, rng);
+    const ScanStep s = steps.Step(prev, cur, odom, kOdomCov);
+    EXPECT_TRUE(s.odometry_trusted);
+    // Either PSM's answer from the odometry (the alias is 1 m away) or the
+    // odometry itself; never the 1 m alias.
+    EXPECT_NEAR(s.X_PC.x, period, 0.1) << "step " << k;
+    prev = cur;
+  }
+}
+
+TEST(ScanStepMatcher, OdometryThatWentAstrayIsOverruledByTheScans) {
+  // Every guess converges to the true 0.2 m step, 0.5 m from the odometry:
+  // then the odometry was wrong, not the scans.
+  std::mt19937 rng(5);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  ScanStepMatcher steps{ScanOdometryOptions{}};
+  const Pose2 X_WA{0, 0, 0}, X_WB{0.2, 0.02, 0.05};
+  const PolarScan a = ScanAt(room, X_WA, rng), b = ScanAt(room, X_WB, rng);
+  const ScanStep s = steps.Step(a, b, Pose2{0.7, 0.02, 0.05}, kOdomCov);
+  ASSERT_TRUE(s.matched);
+  EXPECT_NEAR(s.X_PC.x, 0.2, 0.02);
+  EXPECT_NEAR(s.X_PC.y, 0.02, 0.02);
+}
+
+TEST(ScanStepMatcher, StaleOdometryAndTheJumpAfterItAreNotTrusted) {
+  std::mt19937 rng(7);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  ScanStepMatcher steps{ScanOdometryOptions{}};
+  const PolarScan a = ScanAt(room, {0, 0, 0}, rng), b = ScanAt(room, {0.2, 0, 0}, rng),
+                  c = ScanAt(room, {0.4, 0, 0}, rng);
+  // The odometry pose did not change over the first step, then jumped by both.
+  const ScanStep s1 = steps.Step(a, b, Pose2::Identity(), kOdomCov);
+  const ScanStep s2 = steps.Step(b, c, Pose2{0.4, 0, 0}, kOdomCov);
+  EXPECT_FALSE(s1.odometry_trusted);
+  EXPECT_FALSE(s2.odometry_trusted);
+  ASSERT_TRUE(s1.matched && s2.matched);
+  EXPECT_NEAR(s1.X_PC.x, 0.2, 0.02);
+  EXPECT_NEAR(s2.X_PC.x, 0.2, 0.02);
+  const ScanStep s3 = steps.Step(b, c, Pose2{0.2, 0, 0}, kOdomCov);
+  EXPECT_TRUE(s3.odometry_trusted);
+}
+
+TEST(ScanOdometryOptions, RejectsBadGates) {
+  ScanOdometryOptions o;
+  o.odometry_gate_m = 0;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.odometry_gate_fraction = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(o.Validate().ok());
+}
+
+}  // namespace
+}  // namespace omnimerge::nav
