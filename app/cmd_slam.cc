@@ -82,6 +82,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
         {"step_edges", g.step_edges}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed}, {"rounds", g.rounds},
         {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
+        {"place_matches", g.place_matches}, {"place_loops", g.place_loops},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
   }
   return run;

@@ -43,6 +43,86 @@ bool SqrtInfo(const Eigen::Matrix3d& cov, Eigen::Matrix3d* L) {
   return L->allFinite();
 }
 
+// Place search (pose_graph.h): supported PSM-validated signature matches.
+template <typename PoseOf>
+std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std::vector<double>& path,
+                                             const PoseOf& pose, const ScanStepMatcher& matcher,
+                                             const PoseGraphOptions& o, PoseGraphResult* res) {
+  const int n = static_cast<int>(in.initial.size());
+  std::vector<int> kf;
+  std::vector<ScanSignature> sig;
+  for (int i = 0; i < n; ++i) {
+    if (!in.scans[i] || (!kf.empty() && path[i] - path[kf.back()] < o.place_spacing_m)) continue;
+    kf.push_back(i);
+    sig.push_back(MakeScanSignature(*in.scans[i], o.signature));
+  }
+  struct Match {
+    int j, i;
+    Pose2 X_ji;
+    Eigen::Matrix3d cov;
+  };
+  std::vector<Match> found;
+  for (size_t q = 0; q < kf.size(); ++q) {
+    const int i = kf[q];
+    std::vector<std::pair<double, size_t>> cand;  // (distance, keyframe)
+    std::vector<double> theta(kf.size(), 0);
+    for (size_t c = 0; c < q; ++c) {
+      const int j = kf[c];
+      if (i - j < o.min_node_gap || path[i] - path[j] < o.place_min_path_m) continue;
+      const SignatureMatch m = CompareSignatures(sig[c], sig[q], o.signature);
+      if (!(m.distance_m <= o.place_max_distance_m)) continue;
+      cand.emplace_back(m.distance_m, c);
+      theta[c] = m.theta_rad;
+    }
+    const size_t take = std::min<size_t>(cand.size(), o.place_candidates);
+    std::partial_sort(cand.begin(), cand.begin() + take, cand.end());
+    for (size_t t = 0; t < take; ++t) {
+      const size_t c = cand[t].second;
+      const int j = kf[c];
+      // Same place, heading from the signature: X_BjBi = X_BS * (0, 0, theta) * X_BS^-1.
+      const Pose2& X_BS = in.scans[i]->X_BS;
+      const Pose2 guess = X_BS * Pose2{0, 0, theta[c]} * X_BS.Inverse();
+      std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j], *in.scans[i], guess);
+      if (m && m->overlap < o.grid_min_overlap) m.reset();
+      for (int g = 0; g < 8 && !m && o.grid_step_m > 0; ++g) {
+        const double a = g * M_PI / 4;
+        const Pose2 start{guess.x + o.grid_step_m * std::cos(a), guess.y + o.grid_step_m * std::sin(a),
+                          guess.theta};
+        m = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
+        if (m && m->overlap < o.grid_min_overlap) m.reset();
+      }
+      if (!m) continue;
+      const double correction = TranslationDistance(pose(j) * m->X_PC, pose(i));
+      if (correction > o.loop_radius_m + o.place_radius_per_m * (path[i] - path[j])) continue;
+      ++res->place_matches;
+      found.push_back({j, i, m->X_PC, m->covariance});
+    }
+  }
+  // Support: two matches from different keyframes close along the path whose
+  // loops agree with the local chains between them.
+  std::vector<PoseGraphInput::Edge> edges;
+  for (size_t a = 0; a < found.size(); ++a) {
+    for (size_t b = 0; b < found.size(); ++b) {
+      const Match &A = found[a], &B = found[b];
+      if (A.i == B.i || std::abs(path[A.i] - path[B.i]) > o.place_support_path_m ||
+          std::abs(path[A.j] - path[B.j]) > o.place_support_path_m + 2 * o.place_spacing_m) {
+        continue;
+      }
+      // Node B.i in A.i's frame, by the chain and by the two loops.
+      const Pose2 chain = pose(A.i).Between(pose(B.i));
+      const Pose2 loops = A.X_ji.Inverse() * pose(A.j).Between(pose(B.j)) * B.X_ji;
+      const double span = std::abs(path[A.i] - path[B.i]) + std::abs(path[A.j] - path[B.j]);
+      if (TranslationDistance(chain, loops) <= o.place_agree_m + 0.02 * span &&
+          RotationDistance(chain, loops) <= o.place_agree_rad) {
+        edges.push_back({A.j, A.i, A.X_ji, o.loop_covariance_scale * A.cov, true});
+        break;
+      }
+    }
+  }
+  res->place_loops = static_cast<int>(edges.size());
+  return edges;
+}
+
 }  // namespace
 
 Status PoseGraphOptions::Validate() const {
@@ -56,6 +136,12 @@ Status PoseGraphOptions::Validate() const {
       rounds < 1 ||
       max_iterations < 1) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
+  }
+  OM_RETURN_IF_ERROR(signature.Validate());
+  if (!(place_spacing_m > 0) || !(place_min_path_m >= 0) || !(place_max_distance_m > 0) ||
+      place_candidates < 0 || !(place_radius_per_m >= 0) || !(place_support_path_m > 0) ||
+      !(place_agree_m > 0) || !(place_agree_rad > 0)) {
+    return InvalidArgument("pose graph: place-search spacings, distances and agreements must be > 0");
   }
   if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) ||
       !(huber_sigma >= 0) ||
@@ -81,7 +167,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   std::vector<ceres::ResidualBlockId> loops;
-  auto add = [&](const PoseGraphInput::Edge& e) {
+  auto add = [&](const PoseGraphInput::Edge& e, ceres::LossFunctionWrapper* wrapper = nullptr) {
     Eigen::Matrix3d L;
     if (e.a == e.b || e.a < 0 || e.b < 0 || e.a >= n || e.b >= n || !e.X_ab.IsFinite() ||
         !SqrtInfo(e.covariance, &L)) {
@@ -90,7 +176,9 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseError, 3, 3, 3>(
         new RelativePoseError(e.X_ab, L));
     ceres::LossFunction* loss = nullptr;
-    if (e.robust_loop) {
+    if (e.robust_loop && wrapper) {
+      loss = wrapper;
+    } else if (e.robust_loop) {
       loss = new ceres::CauchyLoss(o.loop_cauchy_sigma);
     } else if (o.huber_sigma > 0) {
       loss = new ceres::HuberLoss(o.huber_sigma);
@@ -117,6 +205,26 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
+  if (o.place_search && o.place_candidates > 0) {
+    const std::vector<PoseGraphInput::Edge> place = PlaceLoops(in, path, pose, matcher, o, &res);
+    if (!place.empty()) {
+      // Plain least squares for one solve, then Cauchy like the other loops.
+      std::vector<ceres::LossFunctionWrapper*> wrappers;
+      for (const auto& e : place) {
+        auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
+        if (add(e, w)) {
+          wrappers.push_back(w);
+          tried.insert({e.a, e.b});
+        } else {
+          delete w;
+        }
+      }
+      ceres::Solve(so, &problem, &summary);
+      for (auto* w : wrappers) w->Reset(new ceres::CauchyLoss(o.loop_cauchy_sigma), ceres::TAKE_OWNERSHIP);
+      ceres::Solve(so, &problem, &summary);
+      res.rounds += 2;
+    }
+  }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
     int added = 0;
     for (int i = o.min_node_gap; i < n; i += o.loop_stride) {

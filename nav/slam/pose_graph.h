@@ -24,6 +24,21 @@
 // re-optimised and searched again (`rounds` times, or until no new edge),
 // so small loops closed in one round shrink the error of the larger ones
 // before they are searched again.
+// Place search (`place_search`, before the rounds above): loops whose error is
+// beyond any radius PSM can search. Keyframes every `place_spacing_m` of path
+// get a laser place signature (nav/slam/scan_signature.h); each is compared
+// with every older keyframe (at least `min_node_gap` nodes and
+// `place_min_path_m` of path back), the `place_candidates` most similar below
+// `place_max_distance_m` are matched by PSM from the signature's heading (and
+// from a `grid_step_m` grid of 8 starts around it when that fails; overlap at
+// least `grid_min_overlap`), and a match implying a correction of node i beyond
+// 1 m + `place_radius_per_m` * path is refused. A match is kept only when
+// another one, from a different keyframe within `place_support_path_m` of
+// path, agrees with it: the two loops and the two local chains between them
+// must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
+// (one lone match is how aliases look). Kept matches become loop edges that
+// are plain least squares for one solve (a Cauchy loss from a 15 m error would
+// not pull at all) and then Cauchy like the others.
 // At the end, loop edges the optimum disagrees with (squared whitened residual
 // over `loop_outlier_chi2`) are removed and the graph solved again, until none
 // is. Sequential and observation edges are plain least squares by default
@@ -36,6 +51,7 @@
 
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/scan_odometry.h"
+#include "nav/slam/scan_signature.h"
 #include "nav/slam/trajectory.h"
 
 namespace omnimerge::nav {
@@ -53,6 +69,16 @@ struct PoseGraphOptions {
   double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
   int grid_every = 4;                 // only every grid_every-th searching node runs the grid
   double grid_min_overlap = 0.4;      // PSM overlap a grid match needs (fraction); the largest wins
+  bool place_search = true;           // loops found by place signatures, see above
+  ScanSignatureOptions signature;     // place signatures
+  double place_spacing_m = 0.7;       // m of path between keyframes
+  double place_min_path_m = 10.0;     // m of path between a keyframe and its candidates
+  double place_max_distance_m = 0.3;  // m, signature distance a candidate needs
+  int place_candidates = 3;           // PSM-validated candidates per keyframe
+  double place_radius_per_m = 0.1;    // m of allowed correction per m of path
+  double place_support_path_m = 6.0;  // m of path within which two matches may support each other
+  double place_agree_m = 0.3;         // m, how well two supporting matches must agree ...
+  double place_agree_rad = 0.1;       // rad
   double loop_covariance_scale = 4.0; // factor on a loop match's covariance
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
@@ -76,6 +102,16 @@ struct PoseGraphOptions {
     v("grid_step", grid_step_m, "m");
     v("grid_every", grid_every, "searching nodes");
     v("grid_min_overlap", grid_min_overlap, "fraction");
+    v("place_search", place_search, "bool");
+    v("signature", signature, "place signatures");
+    v("place_spacing", place_spacing_m, "m");
+    v("place_min_path", place_min_path_m, "m");
+    v("place_max_distance", place_max_distance_m, "m");
+    v("place_candidates", place_candidates, "matches");
+    v("place_radius_per_m", place_radius_per_m, "m/m");
+    v("place_support_path", place_support_path_m, "m");
+    v("place_agree", place_agree_m, "m");
+    v("place_agree_rotation", place_agree_rad, "rad");
     v("loop_covariance_scale", loop_covariance_scale, "factor");
     v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
     v("rounds", rounds, "optimisations");
@@ -93,6 +129,8 @@ struct PoseGraphResult {
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   int loop_edges_removed = 0;     // dropped as outliers
   int loop_candidates = 0;        // node pairs tried
+  int place_matches = 0;          // place-search candidates PSM accepted
+  int place_loops = 0;            // of them kept (supported) and added as edges
   int grid_matches = 0;           // extra matches from the start grid
   int rounds = 0;                 // optimisations run
   double final_cost = 0;

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "nav/scan/testing/polygon_room.h"
 
 namespace omnimerge::nav {
 namespace {
@@ -147,6 +148,84 @@ TEST(PoseGraph, WrongLoopEdgeIsRemovedAndTheRightOneKept) {
   for (int k = 0; k < n; ++k) {
     EXPECT_LE(TranslationDistance(r->poses[k].pose, c.truth[k]), NodeBound(c, k, loop_cov)) << "node " << k;
   }
+}
+
+// A ring corridor (outer 20 m square, inner 16 m) with seeded boxes along
+// its walls, driven 1.3 times round its centre line in 0.5 m steps (the
+// second lap 0.2 m to the side). The steps carry a heading bias of 4 mrad
+// each, so the first lap ends metres off: beyond the 4 m the local loop search
+// reaches, within what the place search allows.
+struct RingRun {
+  testing::PolygonRoom room;
+  std::vector<Pose2> truth;
+  std::vector<PolarScan> scans;
+  PoseGraphInput input;
+};
+
+RingRun MakeRing(uint32_t seed) {
+  RingRun r;
+  r.room.AddPolyline({{-10, -10}, {10, -10}, {10, 10}, {-10, 10}}, true);
+  r.room.AddPolyline({{-8, -8}, {8, -8}, {8, 8}, {-8, 8}}, true);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int k = 0; k < 40; ++k) {  // boxes against the walls, so places differ
+    const double t = -8.5 + 17 * U(rng);
+    const bool outer = U(rng) < 0.5;
+    const double off = outer ? 9.7 : 8.3, h = 0.15 + 0.2 * U(rng);
+    const int side = static_cast<int>(4 * U(rng));
+    const double cx[4] = {t, off, -t, -off}, cy[4] = {-off, t, off, -t};
+    r.room.AddBox(cx[side], cy[side], h, h, U(rng));
+  }
+  Pose2 p{-9, -9, 0};
+  const int steps_per_side = 36, n = static_cast<int>(4 * steps_per_side * 1.3);
+  for (int i = 0; i < n; ++i) {
+    const bool lap2 = i >= 4 * steps_per_side;
+    Pose2 q = p;
+    if (lap2) q = q * Pose2{0, 0.2, 0};  // inside the ring: 0.2 m to the left
+    r.truth.push_back(q);
+    p = p * Pose2{0.5, 0, (i + 1) % steps_per_side == 0 ? std::numbers::pi / 2 : 0};
+  }
+  testing::LaserModel front = testing::UrgFront(), rear = testing::UrgRear();
+  front.range_max = rear.range_max = 8;
+  for (const Pose2& X_WB : r.truth) {
+    const LaserScan f = testing::CastScan(r.room, X_WB, front, rng);
+    const LaserScan b = testing::CastScan(r.room, X_WB, rear, rng);
+    r.scans.push_back(CombineScans({&f, &b}).value());
+  }
+  const Eigen::Matrix3d Q = Eigen::Vector3d(0.01 * 0.01, 0.01 * 0.01, 0.005 * 0.005).asDiagonal();
+  r.input.initial.push_back(r.truth[0]);
+  for (int i = 0; i < n; ++i) {
+    r.input.stamps_s.push_back(i);
+    r.input.scans.push_back(&r.scans[i]);
+    if (i == 0) continue;
+    Pose2 z = r.truth[i - 1].Between(r.truth[i]);
+    z.theta += 0.004;
+    r.input.edges.push_back({i - 1, i, z, Q, false});
+    r.input.initial.push_back(r.input.initial.back() * z);
+  }
+  return r;
+}
+
+TEST(PoseGraph, PlaceSearchClosesALoopBeyondTheLocalSearchRadius) {
+  const RingRun r = MakeRing(3);
+  const int lap = 4 * 36;
+  const double open_error = TranslationDistance(r.input.initial[lap], r.truth[lap]);
+  ASSERT_GT(open_error, 4.5) << "the test needs a loop error beyond the 4 m local search";
+  PoseGraphOptions local_only;
+  local_only.place_search = false;
+  auto a = OptimizeGraph(r.input, local_only);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_GT(TranslationDistance(a->poses[lap].pose, r.truth[lap]), 3.0);
+  auto b = OptimizeGraph(r.input, PoseGraphOptions{});
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_GE(b->place_loops, 2);
+  // Every node of the second lap within 0.25 m of the truth (the first lap's
+  // error is spread over it, a few cm per node).
+  double worst = 0;
+  for (size_t k = lap; k < r.truth.size(); ++k) {
+    worst = std::max(worst, TranslationDistance(b->poses[k].pose, r.truth[k]));
+  }
+  EXPECT_LT(worst, 0.25) << "open chain was " << open_error << " m off";
 }
 
 TEST(PoseGraph, RejectsInvalidInput) {
