@@ -74,13 +74,15 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     if (a.backend == "scan") {
       go.observation_edges = false;
       go.max_candidates = 0;
+      go.place_search = false;
     }
     const auto t1 = std::chrono::steady_clock::now();
     OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g, nav::OptimizePoseGraph(*run.slam, go));
     run.poses = g.poses;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
-        {"step_edges", g.step_edges}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed}, {"rounds", g.rounds},
+        {"step_edges", g.step_edges}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed},
+        {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},
         {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
         {"place_matches", g.place_matches}, {"place_loops", g.place_loops},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};

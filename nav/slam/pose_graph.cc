@@ -114,7 +114,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       const double span = std::abs(path[A.i] - path[B.i]) + std::abs(path[A.j] - path[B.j]);
       if (TranslationDistance(chain, loops) <= o.place_agree_m + 0.02 * span &&
           RotationDistance(chain, loops) <= o.place_agree_rad) {
-        edges.push_back({A.j, A.i, A.X_ji, o.loop_covariance_scale * A.cov, true});
+        edges.push_back({A.j, A.i, A.X_ji, o.loop_covariance_scale * A.cov, true, false});
         break;
       }
     }
@@ -166,7 +166,11 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   PoseGraphResult res;
   ceres::Problem::Options po;
   ceres::Problem problem(po);
-  std::vector<ceres::ResidualBlockId> loops;
+  struct Robust {
+    ceres::ResidualBlockId id;
+    bool observation;
+  };
+  std::vector<Robust> loops;  // every robust edge: loops and, optionally, observations
   auto add = [&](const PoseGraphInput::Edge& e, ceres::LossFunctionWrapper* wrapper = nullptr) {
     Eigen::Matrix3d L;
     if (e.a == e.b || e.a < 0 || e.b < 0 || e.a >= n || e.b >= n || !e.X_ab.IsFinite() ||
@@ -176,15 +180,15 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseError, 3, 3, 3>(
         new RelativePoseError(e.X_ab, L));
     ceres::LossFunction* loss = nullptr;
-    if (e.robust_loop && wrapper) {
+    if (e.robust && wrapper) {
       loss = wrapper;
-    } else if (e.robust_loop) {
+    } else if (e.robust) {
       loss = new ceres::CauchyLoss(o.loop_cauchy_sigma);
     } else if (o.huber_sigma > 0) {
       loss = new ceres::HuberLoss(o.huber_sigma);
     }
     const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, loss, x[e.a].data(), x[e.b].data());
-    if (e.robust_loop) loops.push_back(id);
+    if (e.robust) loops.push_back({id, e.observation});
     return true;
   };
   for (const auto& e : in.edges) {
@@ -280,29 +284,30 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
   }
-  // Loop edges the optimum does not agree with (squared whitened residual
+  // Robust edges the optimum does not agree with (squared whitened residual
   // over loop_outlier_chi2, without the loss) are wrong matches: removed, and
   // the graph solved again, until none is left.
   for (int pass = 0; pass < 5 && !loops.empty(); ++pass) {
-    std::vector<ceres::ResidualBlockId> keep;
+    std::vector<Robust> keep;
     int removed = 0;
-    for (ceres::ResidualBlockId id : loops) {
+    for (const Robust& l : loops) {
       double r[3];
-      problem.EvaluateResidualBlock(id, false, nullptr, r, nullptr);
+      problem.EvaluateResidualBlock(l.id, false, nullptr, r, nullptr);
       if (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > o.loop_outlier_chi2) {
-        problem.RemoveResidualBlock(id);
+        problem.RemoveResidualBlock(l.id);
         ++removed;
+        ++(l.observation ? res.observation_edges_removed : res.loop_edges_removed);
       } else {
-        keep.push_back(id);
+        keep.push_back(l);
       }
     }
     loops.swap(keep);
-    res.loop_edges_removed += removed;
     if (removed == 0) break;
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
   }
-  res.loop_edges = static_cast<int>(loops.size());
+  res.loop_edges = static_cast<int>(
+      std::count_if(loops.begin(), loops.end(), [](const Robust& l) { return !l.observation; }));
   res.final_cost = summary.final_cost;
   for (int i = 0; i < n; ++i) res.poses.push_back({in.stamps_s[i], {x[i][0], x[i][1], NormalizeAngle(x[i][2])}});
   return res;
@@ -348,7 +353,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     for (const ScanObservation& ob : slam.observations()) {
       const int rn = refs[ob.reference].node;
       if (rn < 0 || ob.node >= n || rn == ob.node) continue;
-      in.edges.push_back({rn, ob.node, ob.X_RB, ob.covariance, false});
+      in.edges.push_back({rn, ob.node, ob.X_RB, ob.covariance, o.robust_observations, true});
       ++observations;
     }
   }

@@ -5,7 +5,9 @@
 //     turn the map), or the wheel-odometry step with an inflated covariance
 //     when no match is accepted;
 //   - the EKF's accepted PSM observations (node in the frame of the node that
-//     took the reference scan);
+//     took the reference scan), robust like the loop edges below unless
+//     `robust_observations` is off (the EKF's own gate lets wrong matches
+//     through when its estimate is wrong);
 //   - loop closures found by the graph itself.
 // Loop search, read as follows. After an optimisation, for every
 // `loop_stride`-th node i the older nodes j (at least `min_node_gap` nodes
@@ -60,6 +62,8 @@ struct PoseGraphOptions {
   ScanOdometryOptions steps;          // consecutive-scan matching
   bool observation_edges = true;      // the EKF's PSM observations as edges (measured: FR079 with noisy
                                       // odometry 0.356 m without them, 0.028 m with; MIT 0.028 / 0.027 m)
+  bool robust_observations = true;    // ... with the loop edges' Cauchy loss and outlier removal (measured:
+                                      // Intel, noisy, 0.065 m as plain least squares, 0.036 m robust)
   double loop_radius_m = 1.0;         // m, base search radius
   double loop_radius_per_m = 0.02;    // m of radius per m of path between the two nodes
   double max_loop_radius_m = 4.0;     // m, cap
@@ -93,6 +97,7 @@ struct PoseGraphOptions {
   void Fields(V& v) {
     v("steps", steps, "consecutive-scan matching");
     v("observation_edges", observation_edges, "bool");
+    v("robust_observations", robust_observations, "bool");
     v("loop_radius", loop_radius_m, "m");
     v("loop_radius_per_m", loop_radius_per_m, "m/m");
     v("max_loop_radius", max_loop_radius_m, "m");
@@ -128,6 +133,7 @@ struct PoseGraphResult {
   int step_edges = 0;             // consecutive edges from scan matching
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   int loop_edges_removed = 0;     // dropped as outliers
+  int observation_edges_removed = 0;  // robust observation edges dropped as outliers
   int loop_candidates = 0;        // node pairs tried
   int place_matches = 0;          // place-search candidates PSM accepted
   int place_loops = 0;            // of them kept (supported) and added as edges
@@ -150,7 +156,10 @@ struct PoseGraphInput {
     int a = 0, b = 0;
     Pose2 X_ab;                             // node b in node a's frame
     Eigen::Matrix3d covariance;             // of (x m, y m, theta rad)
-    bool robust_loop = false;               // a loop edge: Cauchy loss, outlier removal
+    // A match edge (loop closure, or an EKF observation when
+    // robust_observations): Cauchy loss, outlier removal.
+    bool robust = false;
+    bool observation = false;               // an EKF observation (counted apart)
   };
   std::vector<Edge> edges;
 };

@@ -11,8 +11,8 @@ Status ScanOdometryOptions::Validate() const {
     return InvalidArgument("scan odometry: odometry_rotation_scale must be > 0");
   }
   if (!(corridor_prior_sigma_m > 0)) return InvalidArgument("scan odometry: corridor_prior_sigma must be > 0");
-  if (!(fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) || !(fallback_sigma_theta_rad > 0)) {
-    return InvalidArgument("scan odometry: fallback_inflation >= 1 and fallback sigmas > 0");
+  if (!(fallback_inflation >= 1) || !(trusted_fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) || !(fallback_sigma_theta_rad > 0)) {
+    return InvalidArgument("scan odometry: fallback inflations >= 1 and fallback sigmas > 0");
   }
   if (!(odometry_gate_m > 0) || !(odometry_gate_rad > 0) || !(odometry_gate_fraction >= 0) ||
       !std::isfinite(odometry_gate_m + odometry_gate_rad + odometry_gate_fraction)) {
@@ -121,7 +121,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   last_step_.reset();
   ScanStep f;
   f.X_PC = guesses[0];
-  f.covariance = options_.fallback_inflation * odom_cov;
+  f.covariance = (trusted ? options_.trusted_fallback_inflation : options_.fallback_inflation) * odom_cov;
   f.covariance(0, 0) += options_.fallback_sigma_xy_m * options_.fallback_sigma_xy_m;
   f.covariance(1, 1) += options_.fallback_sigma_xy_m * options_.fallback_sigma_xy_m;
   f.covariance(2, 2) += options_.fallback_sigma_theta_rad * options_.fallback_sigma_theta_rad;

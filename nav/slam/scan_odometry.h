@@ -25,9 +25,13 @@
 // so, psm.h); the step then is fused (information form) with a translation
 // prior with `corridor_prior_sigma_m` per axis and no information on the
 // rotation: the odometry increment when it is trusted, else the previous step
-// (constant velocity). When every guess fails, the step is the
-// odometry increment with the wheel-error covariance inflated by
-// `fallback_inflation` and `matched` false.
+// (constant velocity). When no guess gives an accepted match the odometry
+// allows, the step is the odometry increment, `matched` false, with the
+// wheel-error covariance inflated by `trusted_fallback_inflation` when the
+// odometry is trusted and by `fallback_inflation` when not. (Measured on the
+// subsampled Intel log with noisy odometry: with one factor of 100 for both,
+// about 3 % of the steps became free hinges that wrong observations turned by
+// up to 2.8 rad; graph 0.081 m, with 4 for trusted odometry 0.065 m.)
 #pragma once
 
 #include <Eigen/Core>
@@ -41,7 +45,8 @@ struct ScanOdometryOptions {
   PsmOptions psm;
   double odometry_rotation_scale = 1.0;   // factor applied to the odometry rotation of a guess
   double corridor_prior_sigma_m = 0.1;    // m, per axis, the prior fused into corridor steps
-  double fallback_inflation = 100.0;      // odometry covariance factor when no match is accepted
+  double fallback_inflation = 100.0;      // odometry covariance factor when no match is accepted ...
+  double trusted_fallback_inflation = 4.0;  // ... and when the odometry is trusted
   double fallback_sigma_xy_m = 0.05;      // m, at least this for a fallback step ...
   double fallback_sigma_theta_rad = 0.05; // rad
   double odometry_gate_m = 0.25;          // m, a match may differ from trusted odometry by this ...
@@ -55,6 +60,7 @@ struct ScanOdometryOptions {
     v("odometry_rotation_scale", odometry_rotation_scale, "factor");
     v("corridor_prior_sigma", corridor_prior_sigma_m, "m");
     v("fallback_inflation", fallback_inflation, "factor");
+    v("trusted_fallback_inflation", trusted_fallback_inflation, "factor");
     v("fallback_sigma_xy", fallback_sigma_xy_m, "m");
     v("fallback_sigma_theta", fallback_sigma_theta_rad, "rad");
     v("odometry_gate", odometry_gate_m, "m");
