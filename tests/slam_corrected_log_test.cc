@@ -1,5 +1,6 @@
-// Laser SLAM on a second real log: the SLAM-corrected Freiburg 079 CARMEN log
-// (shared/data/laser/corrected/freiburg-079-corrected.log.gz). Its poses are
+// Laser SLAM on more real logs: the SLAM-corrected Freiburg 079 and Intel
+// Research Lab CARMEN logs (shared/data/laser/corrected/*.log.gz; the Intel
+// one keeps one scan per 0.7-1 m, so its steps are long). Their poses are
 // the reference; the odometry the filter sees is that path with seeded noise
 // on every step (the model of scripts/carmen_corrected_relations.py: 1 sigma
 // 5 % of the step forward + 1 cm, 2 % sideways + 0.5 cm, 10 % of the turn +
@@ -23,7 +24,9 @@
 namespace omnimerge::nav {
 namespace {
 
-const std::string kLog = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/corrected/freiburg-079-corrected.log.gz";
+std::string CorrectedLog(const std::string& name) {
+  return std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/corrected/" + name + "-corrected.log.gz";
+}
 
 struct Prepared {
   std::string log;                  // raw-like CARMEN file
@@ -31,12 +34,12 @@ struct Prepared {
   std::vector<Relation> loops;      // the pairs minutes apart
 };
 
-// The corrected log with noisy odometry, and the reference relations.
-Prepared Prepare(uint64_t seed) {
+// The corrected log `name` with noisy odometry, and the reference relations.
+Prepared Prepare(const std::string& name, uint64_t seed) {
   Prepared p;
-  const std::string plain = ::testing::TempDir() + "/fr079-corrected.clf";
-  p.log = ::testing::TempDir() + "/fr079-noisy.clf";
-  const std::string cmd = "gzip -dc '" + kLog + "' > '" + plain + "'";
+  const std::string plain = ::testing::TempDir() + "/" + name + "-corrected.clf";
+  p.log = ::testing::TempDir() + "/" + name + "-noisy.clf";
+  const std::string cmd = "gzip -dc '" + CorrectedLog(name) + "' > '" + plain + "'";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(plain);
   std::ofstream out(p.log);
@@ -98,32 +101,65 @@ Prepared Prepare(uint64_t seed) {
   return p;
 }
 
-TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
-  const Prepared p = Prepare(1);
-  ASSERT_GT(p.loops.size(), 100u);
+struct Errors {
+  RelationsError all, loops;
+  PoseGraphResult graph;
+};
+
+// EKF, then the pose graph, on the prepared log; the relation errors.
+Errors RunGraph(const Prepared& p) {
+  Errors e;
   EkfSlamOptions o = LaserLogSlamOptions();
   o.keep_scans = true;
   auto slam = EkfSlam::Create(o);
-  ASSERT_TRUE(slam.ok());
+  EXPECT_TRUE(slam.ok());
   auto robot = app::OpenRecordedRun(p.log);
-  ASSERT_TRUE(robot.ok()) << robot.status().message();
-  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  EXPECT_TRUE(robot.ok()) << robot.status().message();
+  if (!slam.ok() || !robot.ok()) return e;
+  EXPECT_TRUE(app::ReplayAll(**robot, *slam).ok());
   auto g = OptimizePoseGraph(*slam);
-  ASSERT_TRUE(g.ok()) << g.status().message();
+  EXPECT_TRUE(g.ok()) << g.status().message();
+  if (!g.ok()) return e;
   auto all = EvaluateRelations(g->poses, p.relations);
   auto loops = EvaluateRelations(g->poses, p.loops);
-  ASSERT_TRUE(all.ok() && loops.ok());
+  EXPECT_TRUE(all.ok() && loops.ok());
+  if (!all.ok() || !loops.ok()) return e;
   std::printf("graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d)\n", all->translational_error_mean,
               all->translational_error_std, all->rotational_error_mean_deg, loops->translational_error_mean,
               loops->relations);
-  EXPECT_EQ(all->skipped, 0);
+  e.all = *all;
+  e.loops = *loops;
+  e.graph = std::move(*g);
+  return e;
+}
+
+TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
+  const Prepared p = Prepare("freiburg-079", 1);
+  ASSERT_GT(p.loops.size(), 100u);
+  const Errors e = RunGraph(p);
+  EXPECT_EQ(e.all.skipped, 0);
   // docs/slam.md: 0.028 m with the script's noise; chained scan matching 0.47
   // m, its loop relations metres off. Closed loops: within 5 cm overall and on
   // the loop pairs.
-  EXPECT_LT(all->translational_error_mean, 0.05);
-  EXPECT_LT(loops->translational_error_mean, 0.05);
-  EXPECT_LT(all->rotational_error_mean_deg, 1.0);
-  EXPECT_GT(g->loop_edges, 0);
+  EXPECT_LT(e.all.translational_error_mean, 0.05);
+  EXPECT_LT(e.loops.translational_error_mean, 0.05);
+  EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
+  EXPECT_GT(e.graph.loop_edges, 0);
+}
+
+TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
+  // One scan per metre or so: wrong steps (a corridor matched as "no motion")
+  // and loops beyond the local search radius are what this checks
+  // (docs/slam.md: 0.336 m before the odometry gate, the place search and the
+  // robust observation edges; 0.034-0.036 m after, with the script's noise).
+  const Prepared p = Prepare("intel", 1);
+  ASSERT_GT(p.loops.size(), 30u);
+  const Errors e = RunGraph(p);
+  EXPECT_EQ(e.all.skipped, 0);
+  EXPECT_LT(e.all.translational_error_mean, 0.07);
+  EXPECT_LT(e.loops.translational_error_mean, 0.2);
+  EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
+  EXPECT_GT(e.graph.place_loops, 0);
 }
 
 }  // namespace

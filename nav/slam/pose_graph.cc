@@ -92,8 +92,26 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
         if (m && m->overlap < o.grid_min_overlap) m.reset();
       }
       if (!m) continue;
-      const double correction = TranslationDistance(pose(j) * m->X_PC, pose(i));
-      if (correction > o.loop_radius_m + o.place_radius_per_m * (path[i] - path[j])) continue;
+      // Unique: PSM started a metre off in any direction must not find
+      // another pose that fits as well (a corridor's alias along it does).
+      bool ambiguous = false;
+      for (int g = 0; g < 4 && !ambiguous && o.place_ambiguity_m > 0; ++g) {
+        const double a = g * M_PI / 2;
+        const Pose2 start{m->X_PC.x + o.place_ambiguity_m * std::cos(a),
+                          m->X_PC.y + o.place_ambiguity_m * std::sin(a), m->X_PC.theta};
+        const std::optional<ScanStep> other = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
+        ambiguous = other && other->overlap >= o.grid_min_overlap &&
+                    TranslationDistance(other->X_PC, m->X_PC) > 0.5 * o.place_ambiguity_m &&
+                    other->residual_m <= o.place_ambiguity_residual_ratio * m->residual_m;
+      }
+      if (ambiguous) continue;
+      const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
+      const double travelled = path[i] - path[j];
+      if (TranslationDistance(implied, pose(i)) > o.loop_radius_m + o.place_radius_per_m * travelled ||
+          RotationDistance(implied, pose(i)) >
+              std::min(o.place_max_rotation_rad, 0.2 + o.place_rotation_per_m * travelled)) {
+        continue;
+      }
       ++res->place_matches;
       found.push_back({j, i, m->X_PC, m->covariance});
     }
@@ -140,7 +158,8 @@ Status PoseGraphOptions::Validate() const {
   OM_RETURN_IF_ERROR(signature.Validate());
   if (!(place_spacing_m > 0) || !(place_min_path_m >= 0) || !(place_max_distance_m > 0) ||
       place_candidates < 0 || !(place_radius_per_m >= 0) || !(place_support_path_m > 0) ||
-      !(place_agree_m > 0) || !(place_agree_rad > 0)) {
+      !(place_agree_m > 0) || !(place_agree_rad > 0) || !(place_rotation_per_m >= 0) ||
+      !(place_max_rotation_rad > 0) || !(place_ambiguity_m >= 0) || !(place_ambiguity_residual_ratio >= 1)) {
     return InvalidArgument("pose graph: place-search spacings, distances and agreements must be > 0");
   }
   if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) ||

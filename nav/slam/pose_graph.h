@@ -34,7 +34,13 @@
 // `place_max_distance_m` are matched by PSM from the signature's heading (and
 // from a `grid_step_m` grid of 8 starts around it when that fails; overlap at
 // least `grid_min_overlap`), and a match implying a correction of node i beyond
-// 1 m + `place_radius_per_m` * path is refused. A match is kept only when
+// 1 m + `place_radius_per_m` * path, or of its heading beyond 0.2 rad +
+// `place_rotation_per_m` * path (at most `place_max_rotation_rad`), is
+// refused, and so is one that is not unique: PSM started `place_ambiguity_m`
+// off in any of 4 directions finds another pose with a residual within
+// `place_ambiguity_residual_ratio` (measured on the Intel log: of 133
+// supported matches 72 were wrong without these two checks, corridor aliases
+// and symmetric corridors seen both ways; with them 5 of 56). A match is kept only when
 // another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
 // must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
@@ -80,6 +86,10 @@ struct PoseGraphOptions {
   double place_max_distance_m = 0.3;  // m, signature distance a candidate needs
   int place_candidates = 3;           // PSM-validated candidates per keyframe
   double place_radius_per_m = 0.1;    // m of allowed correction per m of path
+  double place_rotation_per_m = 0.01;  // rad of allowed heading correction per m of path, over 0.2 rad ...
+  double place_max_rotation_rad = 1.0;  // ... capped (a symmetric corridor seen both ways is an alias at pi)
+  double place_ambiguity_m = 1.0;     // m, starts this far off must not find another pose as good (0 = no check)
+  double place_ambiguity_residual_ratio = 1.25;  // "as good": residual within this factor
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
   double place_agree_m = 0.3;         // m, how well two supporting matches must agree ...
   double place_agree_rad = 0.1;       // rad
@@ -114,6 +124,10 @@ struct PoseGraphOptions {
     v("place_max_distance", place_max_distance_m, "m");
     v("place_candidates", place_candidates, "matches");
     v("place_radius_per_m", place_radius_per_m, "m/m");
+    v("place_rotation_per_m", place_rotation_per_m, "rad/m");
+    v("place_max_rotation", place_max_rotation_rad, "rad");
+    v("place_ambiguity", place_ambiguity_m, "m");
+    v("place_ambiguity_residual_ratio", place_ambiguity_residual_ratio, "factor");
     v("place_support_path", place_support_path_m, "m");
     v("place_agree", place_agree_m, "m");
     v("place_agree_rotation", place_agree_rad, "rad");
