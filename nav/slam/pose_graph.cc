@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <set>
+#include <tuple>
 
 namespace omnimerge::nav {
 namespace {
@@ -64,24 +65,20 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   std::vector<Match> found;
   for (size_t q = 0; q < kf.size(); ++q) {
     const int i = kf[q];
-    std::vector<std::pair<double, size_t>> cand;  // (distance, keyframe)
-    std::vector<double> theta(kf.size(), 0);
+    std::vector<std::tuple<double, int, double>> cand;  // (signature distance, node, heading)
     for (size_t c = 0; c < q; ++c) {
       const int j = kf[c];
       if (i - j < o.min_node_gap || path[i] - path[j] < o.place_min_path_m) continue;
       const SignatureMatch m = CompareSignatures(sig[c], sig[q], o.signature);
-      if (!(m.distance_m <= o.place_max_distance_m)) continue;
-      cand.emplace_back(m.distance_m, c);
-      theta[c] = m.theta_rad;
+      if (m.distance_m <= o.place_max_distance_m) cand.emplace_back(m.distance_m, j, m.theta_rad);
     }
     const size_t take = std::min<size_t>(cand.size(), o.place_candidates);
     std::partial_sort(cand.begin(), cand.begin() + take, cand.end());
     for (size_t t = 0; t < take; ++t) {
-      const size_t c = cand[t].second;
-      const int j = kf[c];
+      const auto [distance, j, theta] = cand[t];
       // Same place, heading from the signature: X_BjBi = X_BS * (0, 0, theta) * X_BS^-1.
       const Pose2& X_BS = in.scans[i]->X_BS;
-      const Pose2 guess = X_BS * Pose2{0, 0, theta[c]} * X_BS.Inverse();
+      const Pose2 guess = X_BS * Pose2{0, 0, theta} * X_BS.Inverse();
       std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j], *in.scans[i], guess);
       if (m && m->overlap < o.grid_min_overlap) m.reset();
       for (int g = 0; g < 8 && !m && o.grid_step_m > 0; ++g) {
@@ -117,10 +114,28 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
     }
   }
   // Support: two matches from different keyframes close along the path whose
-  // loops agree with the local chains between them.
+  // loops agree with the local chains between them; failing that, a node a
+  // few steps from i matched by PSM from where this match predicts it, near
+  // the node as far from j (both passes usually run the same way).
+  const auto predicted_support = [&](const Match& A) {
+    if (o.place_support_nodes <= 0) return false;
+    for (int d : {-o.place_support_nodes, o.place_support_nodes}) {
+      const int i2 = A.i + d, j2 = A.j + d;
+      if (i2 < 0 || i2 >= n || j2 < 0 || j2 >= n || !in.scans[i2] || !in.scans[j2]) continue;
+      const Pose2 predicted = pose(j2).Between(pose(A.j)) * A.X_ji * pose(A.i).Between(pose(i2));
+      if (TranslationDistance(predicted, Pose2::Identity()) > 2.0) continue;
+      const std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j2], *in.scans[i2], predicted);
+      if (m && m->overlap >= o.grid_min_overlap && TranslationDistance(m->X_PC, predicted) <= o.place_agree_m &&
+          RotationDistance(m->X_PC, predicted) <= o.place_agree_rad) {
+        return true;
+      }
+    }
+    return false;
+  };
   std::vector<PoseGraphInput::Edge> edges;
   for (size_t a = 0; a < found.size(); ++a) {
-    for (size_t b = 0; b < found.size(); ++b) {
+    bool supported = false;
+    for (size_t b = 0; b < found.size() && !supported; ++b) {
       const Match &A = found[a], &B = found[b];
       if (A.i == B.i || std::abs(path[A.i] - path[B.i]) > o.place_support_path_m ||
           std::abs(path[A.j] - path[B.j]) > o.place_support_path_m + 2 * o.place_spacing_m) {
@@ -130,11 +145,12 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       const Pose2 chain = pose(A.i).Between(pose(B.i));
       const Pose2 loops = A.X_ji.Inverse() * pose(A.j).Between(pose(B.j)) * B.X_ji;
       const double span = std::abs(path[A.i] - path[B.i]) + std::abs(path[A.j] - path[B.j]);
-      if (TranslationDistance(chain, loops) <= o.place_agree_m + 0.02 * span &&
-          RotationDistance(chain, loops) <= o.place_agree_rad) {
-        edges.push_back({A.j, A.i, A.X_ji, o.loop_covariance_scale * A.cov, true, false});
-        break;
-      }
+      supported = TranslationDistance(chain, loops) <= o.place_agree_m + 0.02 * span &&
+                  RotationDistance(chain, loops) <= o.place_agree_rad;
+    }
+    if (supported || predicted_support(found[a])) {
+      const Match& A = found[a];
+      edges.push_back({A.j, A.i, A.X_ji, o.loop_covariance_scale * A.cov, true, false});
     }
   }
   res->place_loops = static_cast<int>(edges.size());
@@ -225,7 +241,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   res.rounds = 1;
-  ScanStepMatcher matcher(o.steps);
+  const ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
   if (o.place_search && o.place_candidates > 0) {

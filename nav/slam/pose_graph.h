@@ -44,7 +44,11 @@
 // another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
 // must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
-// (one lone match is how aliases look). Kept matches become loop edges that
+// (one lone match is how aliases look); or when the node
+// `place_support_nodes` before or after i, matched by PSM from where this
+// match predicts it against the node as far from j, lands within
+// `place_agree_m` and `place_agree_rad` of the prediction (sparse logs: on
+// ACES the two true matches of the first revisit are 15 nodes apart). Kept matches become loop edges that
 // are plain least squares for one solve (a Cauchy loss from a 15 m error would
 // not pull at all) and then Cauchy like the others.
 // At the end, loop edges the optimum disagrees with (squared whitened residual
@@ -90,6 +94,7 @@ struct PoseGraphOptions {
   double place_max_rotation_rad = 1.0;  // ... capped (a symmetric corridor seen both ways is an alias at pi)
   double place_ambiguity_m = 1.0;     // m, starts this far off must not find another pose as good (0 = no check)
   double place_ambiguity_residual_ratio = 1.25;  // "as good": residual within this factor
+  int place_support_nodes = 2;         // nodes; the predicted-support check looks this far (0 = off)
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
   double place_agree_m = 0.3;         // m, how well two supporting matches must agree ...
   double place_agree_rad = 0.1;       // rad
@@ -128,6 +133,7 @@ struct PoseGraphOptions {
     v("place_max_rotation", place_max_rotation_rad, "rad");
     v("place_ambiguity", place_ambiguity_m, "m");
     v("place_ambiguity_residual_ratio", place_ambiguity_residual_ratio, "factor");
+    v("place_support_nodes", place_support_nodes, "nodes");
     v("place_support_path", place_support_path_m, "m");
     v("place_agree", place_agree_m, "m");
     v("place_agree_rotation", place_agree_rad, "rad");

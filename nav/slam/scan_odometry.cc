@@ -11,7 +11,8 @@ Status ScanOdometryOptions::Validate() const {
     return InvalidArgument("scan odometry: odometry_rotation_scale must be > 0");
   }
   if (!(corridor_prior_sigma_m > 0)) return InvalidArgument("scan odometry: corridor_prior_sigma must be > 0");
-  if (!(fallback_inflation >= 1) || !(trusted_fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) || !(fallback_sigma_theta_rad > 0)) {
+  if (!(fallback_inflation >= 1) || !(trusted_fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) ||
+      !(fallback_sigma_theta_rad > 0)) {
     return InvalidArgument("scan odometry: fallback inflations >= 1 and fallback sigmas > 0");
   }
   if (!(odometry_gate_m > 0) || !(odometry_gate_rad > 0) || !(odometry_gate_fraction >= 0) ||
@@ -56,8 +57,7 @@ bool ScanStepMatcher::WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) c
 
 ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom,
                                const Eigen::Matrix3d& odom_cov) {
-  const std::optional<Pose2>& last_step = last_step_;
-  Pose2 guesses[3] = {odom, last_step.value_or(odom), Pose2::Identity()};
+  Pose2 guesses[3] = {odom, last_step_.value_or(odom), Pose2::Identity()};
   guesses[0].theta = NormalizeAngle(odom.theta * options_.odometry_rotation_scale);
   // Stale odometry reports no motion at all; the increment after a stale run
   // holds the whole run (a jump). Neither says what this step did.
@@ -67,7 +67,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   std::optional<ScanStep> best, best_in_gate;
   bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
   for (int g = 0; g < 3; ++g) {
-    if (g == 1 && !last_step) continue;
+    if (g == 1 && !last_step_) continue;
     bool dup = false;  // the same guess twice gives the same answer
     for (int h = 0; h < g; ++h) {
       dup = dup || (TranslationDistance(guesses[g], guesses[h]) < 0.01 &&
@@ -91,7 +91,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     best.reset();
   }
   if (best && best->corridor) {
-    const Pose2 prior = last_step.value_or(odom);
+    const Pose2 prior = last_step_.value_or(odom);
     Eigen::Matrix3d info_s;
     const Eigen::Matrix3d C = 0.5 * (best->covariance + best->covariance.transpose());
     info_s = C.inverse();
