@@ -15,7 +15,9 @@
 // it report motion; a stale run reports none and then jumps), a match further
 // from the odometry increment than `odometry_gate_m + odometry_gate_fraction *
 // |odometry translation|` or `odometry_gate_rad + odometry_gate_fraction *
-// |odometry rotation|` is refused. Reason: with 1 m between scans (the
+// |odometry rotation|` is refused, unless PSM started from the odometry
+// itself ended outside that gate too (then the odometry was wrong, as at the
+// MIT log's jumps, and the best match overall is kept). Reason: with 1 m between scans (the
 // subsampled Intel and ACES logs) a corridor matched as "no motion" overlaps
 // the previous scan more, and fits better, than the true 1 m step, which the
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
@@ -24,9 +26,12 @@
 // In a corridor PSM cannot measure the motion along it (its covariance says
 // so, psm.h); the step then is fused (information form) with a translation
 // prior with `corridor_prior_sigma_m` per axis and no information on the
-// rotation: the odometry increment when it is trusted, else the previous step
-// (constant velocity). When no guess gives an accepted match the odometry
-// allows, the step is the odometry increment, `matched` false, with the
+// rotation: the previous step (constant velocity), or the odometry increment
+// when there is none. (The trusted odometry increment as the prior was tried:
+// the MIT EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
+// When no guess gives an accepted match, or none the odometry allows while
+// PSM from the odometry ended near it (refused for overlap, say), the step
+// is the odometry increment, `matched` false, with the
 // wheel-error covariance inflated by `trusted_fallback_inflation` when the
 // odometry is trusted and by `fallback_inflation` when not. (Measured on the
 // subsampled Intel log with noisy odometry: with one factor of 100 for both,
