@@ -40,22 +40,23 @@
 // off in any of 4 directions finds another pose with a residual within
 // `place_ambiguity_residual_ratio` (measured on the Intel log: of 133
 // supported matches 72 were wrong without these two checks, corridor aliases
-// and symmetric corridors seen both ways; with them 5 of 56). A match is kept only when
-// another one, from a different keyframe within `place_support_path_m` of
+// and symmetric corridors seen both ways; with them 5 of 56). A match is kept
+// only when another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
 // must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
 // (one lone match is how aliases look); or when the node
 // `place_support_nodes` before or after i, matched by PSM from where this
 // match predicts it against the node as far from j, lands within
-// `place_agree_m` and `place_agree_rad` of the prediction (sparse logs: on
-// ACES the two true matches of the first revisit are 15 nodes apart). Kept matches become loop edges that
-// are plain least squares for one solve (a Cauchy loss from a 15 m error would
-// not pull at all) and then Cauchy like the others.
-// At the end, loop edges the optimum disagrees with (squared whitened residual
-// over `loop_outlier_chi2`) are removed and the graph solved again, until none
-// is. Sequential and observation edges are plain least squares by default
-// (`huber_sigma` = 0): with a Huber loss there, consistent wrong loop edges
-// could break the chain instead of showing up as outliers.
+// `place_agree_m` and `place_agree_rad` of the prediction (sparse logs: the
+// one match kept on ACES with seed-1 noise has no partner). Kept matches
+// become loop edges that are plain least squares for one solve (a Cauchy loss
+// from a 15 m error would not pull at all) and then Cauchy like the others.
+// At the end, robust edges (loops; observations unless `robust_observations`
+// is off) the optimum disagrees with (squared whitened residual over
+// `loop_outlier_chi2`) are removed and the graph solved again, until none is.
+// Sequential edges are plain least squares by default (`huber_sigma` = 0):
+// with a Huber loss there, consistent wrong loop edges could break the chain
+// instead of showing up as outliers.
 // Needs EkfSlamOptions::keep_scans.
 #pragma once
 
@@ -102,7 +103,7 @@ struct PoseGraphOptions {
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
   double loop_outlier_chi2 = 16.27;   // squared whitened residual above which a loop edge is dropped (3 dof, 99.9 %)
-  double huber_sigma = 0;             // sigmas, where sequential/observation losses turn linear
+  double huber_sigma = 0;             // sigmas, where sequential (and plain observation) losses turn linear
                                       // (0 = plain least squares)
   int max_iterations = 100;           // Ceres iterations per round
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
@@ -155,7 +156,7 @@ struct PoseGraphResult {
   int loop_edges_removed = 0;     // dropped as outliers
   int observation_edges_removed = 0;  // robust observation edges dropped as outliers
   int loop_candidates = 0;        // node pairs tried
-  int place_matches = 0;          // place-search candidates PSM accepted
+  int place_matches = 0;          // place-search matches PSM accepted that passed the checks
   int place_loops = 0;            // of them kept (supported) and added as edges
   int grid_matches = 0;           // extra matches from the start grid
   int rounds = 0;                 // optimisations run
