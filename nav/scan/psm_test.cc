@@ -12,6 +12,7 @@
 namespace omnimerge::nav {
 namespace {
 
+using testing::CastCombinedScan;
 using testing::CastScan;
 using testing::LaserModel;
 using testing::PolygonRoom;
@@ -150,12 +151,7 @@ TEST(Psm, CorridorCovarianceIsLargeAlongAndSmallAcross) {
   const Pose2 X_WR{0, 0.1, -yaw};
   const Pose2 X_RC_true = Pose2{0, 0, -yaw}.Inverse() * Pose2{0.3, 0.1, -yaw + 0.05};
   const Pose2 X_WC = X_WR * X_RC_true;
-  auto scan_at = [&](const Pose2& X_WB) {
-    const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
-    const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
-    return CombineScans({&f, &r}).value();
-  };
-  const PolarScan ref = scan_at(X_WR), cur = scan_at(X_WC);
+  const PolarScan ref = CastCombinedScan(room, X_WR, rng), cur = CastCombinedScan(room, X_WC, rng);
   const PsmMatch m = PolarScanMatcher().Match(ref, cur);
   ASSERT_TRUE(m.ok()) << m.why;
   EXPECT_TRUE(m.corridor);

@@ -185,13 +185,7 @@ RingRun MakeRing(uint32_t seed) {
     r.truth.push_back(q);
     p = p * Pose2{0.5, 0, (i + 1) % steps_per_side == 0 ? std::numbers::pi / 2 : 0};
   }
-  testing::LaserModel front = testing::UrgFront(), rear = testing::UrgRear();
-  front.range_max = rear.range_max = 8;
-  for (const Pose2& X_WB : r.truth) {
-    const LaserScan f = testing::CastScan(r.room, X_WB, front, rng);
-    const LaserScan b = testing::CastScan(r.room, X_WB, rear, rng);
-    r.scans.push_back(CombineScans({&f, &b}).value());
-  }
+  for (const Pose2& X_WB : r.truth) r.scans.push_back(testing::CastCombinedScan(r.room, X_WB, rng, 8.0));
   const Eigen::Matrix3d Q = Eigen::Vector3d(0.01 * 0.01, 0.01 * 0.01, 0.005 * 0.005).asDiagonal();
   r.input.initial.push_back(r.truth[0]);
   for (int i = 0; i < n; ++i) {

@@ -10,7 +10,7 @@
 namespace omnimerge::nav {
 namespace {
 
-using testing::CastScan;
+using testing::CastCombinedScan;
 using testing::PolygonRoom;
 
 // A 40 m corridor, 2 m wide, with a 0.4 m deep door recess every `period` m
@@ -27,12 +27,6 @@ PolygonRoom DoorCorridor(double period) {
   return room;
 }
 
-PolarScan ScanAt(const PolygonRoom& room, const Pose2& X_WB, std::mt19937& rng) {
-  const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
-  const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
-  return CombineScans({&f, &r}).value();
-}
-
 const Eigen::Matrix3d kOdomCov = Eigen::Vector3d(0.05 * 0.05, 0.02 * 0.02, 0.01 * 0.01).asDiagonal();
 
 TEST(ScanStepMatcher, AnAliasTheTrustedOdometryRulesOutIsNotTaken) {
@@ -43,9 +37,9 @@ TEST(ScanStepMatcher, AnAliasTheTrustedOdometryRulesOutIsNotTaken) {
   std::mt19937 rng(11);
   ScanStepMatcher steps{ScanOdometryOptions{}};
   const Pose2 odom{period + 0.04, 0.01, 0.005};
-  PolarScan prev = ScanAt(room, {-5, 0, 0}, rng);
+  PolarScan prev = CastCombinedScan(room, {-5, 0, 0}, rng);
   for (int k = 1; k <= 4; ++k) {
-    const PolarScan cur = ScanAt(room, {-5 + k * period, 0, 0}, rng);
+    const PolarScan cur = CastCombinedScan(room, {-5 + k * period, 0, 0}, rng);
     const ScanStep s = steps.Step(prev, cur, odom, kOdomCov);
     EXPECT_TRUE(s.odometry_trusted);
     // Either PSM's answer from the odometry (the alias is 1 m away) or the
@@ -62,7 +56,7 @@ TEST(ScanStepMatcher, OdometryThatWentAstrayIsOverruledByTheScans) {
   const PolygonRoom room = testing::RandomRoom(rng);
   ScanStepMatcher steps{ScanOdometryOptions{}};
   const Pose2 X_WA{0, 0, 0}, X_WB{0.2, 0.02, 0.05};
-  const PolarScan a = ScanAt(room, X_WA, rng), b = ScanAt(room, X_WB, rng);
+  const PolarScan a = CastCombinedScan(room, X_WA, rng), b = CastCombinedScan(room, X_WB, rng);
   const ScanStep s = steps.Step(a, b, Pose2{0.7, 0.02, 0.05}, kOdomCov);
   ASSERT_TRUE(s.matched);
   EXPECT_NEAR(s.X_PC.x, 0.2, 0.02);
@@ -73,8 +67,8 @@ TEST(ScanStepMatcher, StaleOdometryAndTheJumpAfterItAreNotTrusted) {
   std::mt19937 rng(7);
   const PolygonRoom room = testing::RandomRoom(rng);
   ScanStepMatcher steps{ScanOdometryOptions{}};
-  const PolarScan a = ScanAt(room, {0, 0, 0}, rng), b = ScanAt(room, {0.2, 0, 0}, rng),
-                  c = ScanAt(room, {0.4, 0, 0}, rng);
+  const PolarScan a = CastCombinedScan(room, {0, 0, 0}, rng), b = CastCombinedScan(room, {0.2, 0, 0}, rng),
+                  c = CastCombinedScan(room, {0.4, 0, 0}, rng);
   // The odometry pose did not change over the first step, then jumped by both.
   const ScanStep s1 = steps.Step(a, b, Pose2::Identity(), kOdomCov);
   const ScanStep s2 = steps.Step(b, c, Pose2{0.4, 0, 0}, kOdomCov);

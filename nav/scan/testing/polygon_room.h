@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "nav/scan/polar_scan.h"
 #include "robot/measurements.h"
 
 namespace omnimerge::nav::testing {
@@ -114,6 +115,17 @@ inline LaserScan CastScan(const PolygonRoom& room, const Pose2& X_WB, const Lase
                       : LaserScan::kNoReturn;
   }
   return s;
+}
+
+// One 360-degree scan about the base (CombineScans) from the front and rear
+// URG-04LX at X_WB, both with range limit `range_max_m`; front cast first.
+inline PolarScan CastCombinedScan(const PolygonRoom& room, const Pose2& X_WB, std::mt19937& rng,
+                                  double range_max_m = 4.0) {
+  LaserModel front = UrgFront(), rear = UrgRear();
+  front.range_max = rear.range_max = range_max_m;
+  const LaserScan f = CastScan(room, X_WB, front, rng);
+  const LaserScan r = CastScan(room, X_WB, rear, rng);
+  return CombineScans({&f, &r}).value();
 }
 
 }  // namespace omnimerge::nav::testing
