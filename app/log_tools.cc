@@ -33,6 +33,10 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
   OM_RETURN_IF_ERROR(writer.Close());
   spdlog::info("{}: {} lines, {} scans, {} odometry, {} skipped", carmen_path, carmen.lines,
                carmen.scans, carmen.odometry, carmen.problems.size());
+  if (carmen.duplicate_scans_ignored > 0) {
+    spdlog::info("{}: read the {} lines; {} laser lines of other kinds repeat the same scans and "
+                 "were not read", carmen_path, carmen.laser_message, carmen.duplicate_scans_ignored);
+  }
   return writer.records_written();
 }
 

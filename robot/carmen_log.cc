@@ -64,6 +64,15 @@ float ToRange(double r, double range_min, double range_max) {
   return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
 }
 
+// The laser pose in FLASER and ROBOTLASER1 lines is the robot pose composed
+// with the laser's mounting offset (CARMEN's robot module). An offset larger
+// than any robot (1 m) means the two poses come from different frames (some
+// converted logs): then the laser is taken to sit at the base.
+Pose2 MountingPose(const Pose2& X_OB, const Pose2& X_OL) {
+  const Pose2 X_BL = X_OB.Between(X_OL);
+  return std::hypot(X_BL.x, X_BL.y) <= 1.0 ? X_BL : Pose2();
+}
+
 void ParseFlaser(Tokens& t, const CarmenReadOptions& o, Parsed* out) {
   const int n = t.Count(1, 100000);
   if (!t.ok()) return;
@@ -73,15 +82,18 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, Parsed* out) {
     return;
   }
   LaserScan s;
-  s.angle_min = static_cast<float>(-std::numbers::pi / 2);
-  s.angle_increment = n > 1 ? static_cast<float>(std::numbers::pi / (n - 1)) : 0.f;
+  const FlaserGeometry g = GuessFlaserGeometry(n);
+  s.angle_min = static_cast<float>(g.angle_min_rad);
+  s.angle_increment = static_cast<float>(g.angle_increment_rad);
   s.range_min = static_cast<float>(o.range_min_m);
   s.range_max = static_cast<float>(o.flaser_range_max_m);
   for (int i = 0; i < n; ++i) {
     s.ranges.push_back(ToRange(t.Num(2 + i), o.range_min_m, o.flaser_range_max_m));
   }
   const size_t k = 2 + n;
+  const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
   const Pose2 odom{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
+  s.X_BL = MountingPose(odom, X_OL);
   s.stamp = Time::FromSeconds(t.Num(k + 6));
   out->odom = {s.stamp, odom};
   out->scan = std::move(s);
@@ -115,9 +127,9 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* ou
   for (int i = 0; i < n; ++i) s.ranges.push_back(ToRange(t.Num(9 + i), o.range_min_m, max_range));
   size_t k = tail;
   if (robot) {
-    const Pose2 X_OL{t.Num(k), t.Num(k + 1), t.Num(k + 2)};
+    const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
     const Pose2 X_OB{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
-    s.X_BL = X_OB.Between(X_OL);
+    s.X_BL = MountingPose(X_OB, X_OL);
     k += 11;
     s.stamp = Time::FromSeconds(t.Num(k));
     out->odom = {s.stamp, X_OB};
@@ -136,12 +148,27 @@ void ParseOdom(Tokens& t, Parsed* out) {
   out->odom = {Time::FromSeconds(t.Num(7)), pose};
 }
 
+// Laser line kinds, in the order of preference when a log holds several.
+enum LaserKind { kRobotLaser = 0, kFlaser = 1, kRawLaser = 2, kLaserKinds = 3 };
+constexpr const char* kLaserKindName[kLaserKinds] = {"ROBOTLASER1", "FLASER", "RAWLASER1"};
+
 struct Stamped {
   LogRecord record;
   int kind_order;  // odometry before a scan with the same stamp
+  int laser_kind;  // LaserKind of a scan; -1 for odometry
 };
 
 }  // namespace
+
+FlaserGeometry GuessFlaserGeometry(int beams) {
+  constexpr double kDeg = std::numbers::pi / 180;
+  switch (beams) {
+    case 180: case 181: return {-90 * kDeg, 1 * kDeg};
+    case 360: case 361: return {-90 * kDeg, 0.5 * kDeg};
+    case 400: case 401: return {-50 * kDeg, 0.25 * kDeg};
+    default: return {-90 * kDeg, beams > 1 ? 180 * kDeg / (beams - 1) : 0.0};
+  }
+}
 
 Status CarmenReadOptions::Validate() const {
   if (laser_id.empty()) return InvalidArgument("carmen laser_id is empty");
@@ -166,12 +193,16 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     if (t.size() == 0) continue;
     Parsed p;
     const std::string& type = t[0];
+    int laser_kind = -1;
     if (type == "FLASER") {
       ParseFlaser(t, options, &p);
+      laser_kind = kFlaser;
     } else if (type == "RAWLASER1") {
       ParseRawLaser(t, options, false, &p);
+      laser_kind = kRawLaser;
     } else if (type == "ROBOTLASER1") {
       ParseRawLaser(t, options, true, &p);
+      laser_kind = kRobotLaser;
     } else if (type == "ODOM") {
       ParseOdom(t, &p);
     } else {
@@ -186,11 +217,24 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       Odometry o;
       o.stamp = p.odom->first;
       o.X_OB = p.odom->second;
-      items.push_back({{"", o}, 0});
+      items.push_back({{"", o}, 0, -1});
     }
-    if (p.scan) items.push_back({{options.laser_id, std::move(*p.scan)}, 1});
+    if (p.scan) items.push_back({{options.laser_id, std::move(*p.scan)}, 1, laser_kind});
   }
   if (in.bad()) return IoError("read error in CARMEN log '" + path + "'");
+  // One kind of laser line only: the others repeat the same scans.
+  int64_t per_kind[kLaserKinds] = {};
+  for (const Stamped& s : items) {
+    if (s.laser_kind >= 0) ++per_kind[s.laser_kind];
+  }
+  int chosen = 0;
+  while (chosen + 1 < kLaserKinds && per_kind[chosen] == 0) ++chosen;
+  if (per_kind[chosen] > 0) log.laser_message = kLaserKindName[chosen];
+  std::erase_if(items, [&](const Stamped& s) {
+    const bool other = s.laser_kind >= 0 && s.laser_kind != chosen;
+    log.duplicate_scans_ignored += other;
+    return other;
+  });
   std::stable_sort(items.begin(), items.end(), [](const Stamped& a, const Stamped& b) {
     const Time ta = a.record.stamp(), tb = b.record.stamp();
     return ta != tb ? ta < tb : a.kind_order < b.kind_order;

@@ -9,8 +9,14 @@
 //   RAWLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm ipc_ts host logger_ts
 //   ROBOTLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm
 //               lx ly ltheta x y theta tv rv fwd_safety side_safety turn_axis ipc_ts host logger_ts
-// FLASER scans cover 180 degrees from -90 degrees. The odometry pose in FLASER
+// FLASER lines carry no geometry: it is guessed from the beam count as
+// CARMEN's readlog does (GuessFlaserGeometry). The laser pose in FLASER and
+// ROBOTLASER1 lines gives the mounting pose X_BL. The odometry pose in FLASER
 // and ROBOTLASER1 lines is emitted as an Odometry record just before the scan.
+// One laser, several messages: a CARMEN logger writes each front-laser scan as
+// RAWLASER1 and ROBOTLASER1 (converted logs add FLASER). When a log holds more
+// than one of these kinds, only one is read (ROBOTLASER1, else FLASER, else
+// RAWLASER1) so that no scan is used twice; the others are counted.
 // CARMEN logs hold integrated poses, not wheel distances: left/right wheel
 // distances are reconstructed from consecutive poses with `wheel_base_m`
 // (exact for a differential drive moving on an arc between the two poses).
@@ -33,12 +39,26 @@ struct CarmenReadOptions {
   Status Validate() const;
 };
 
+// Beam geometry of a FLASER line with `beams` ranges, as CARMEN guesses it
+// (carmen_laser_guess_angle_increment): 180 or 181 beams are 1 degree apart,
+// 360 or 361 half a degree, 400 or 401 a quarter (the SICK 100-degree mode);
+// any other count spreads 180 degrees evenly. Scans start at -90 degrees, the
+// 100-degree mode at -50 degrees (CARMEN's readlog says -90 there too, which
+// would put the scan off the robot's axis).
+struct FlaserGeometry {
+  double angle_min_rad = 0;        // rad, bearing of beam 0 in the laser frame
+  double angle_increment_rad = 0;  // rad between beams
+};
+FlaserGeometry GuessFlaserGeometry(int beams);
+
 struct CarmenLog {
   std::vector<LogRecord> records;     // scans and odometry, stable-sorted by stamp
   std::vector<std::string> problems;  // "path:line: why" for every skipped line
   int64_t lines = 0;                  // lines read
   int64_t scans = 0;
   int64_t odometry = 0;
+  std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
+  int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
 };
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});

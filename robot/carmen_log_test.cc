@@ -46,6 +46,60 @@ TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
   EXPECT_NEAR((o2.right_m - o2.left_m) / 0.33, 0.1, 1e-9);
 }
 
+TEST(CarmenLog, FlaserGeometryFollowsCarmensBeamCountTable) {
+  constexpr double kDeg = std::numbers::pi / 180;
+  // 180 beams are 1 degree apart (the last one at +89 degrees), not 180/179.
+  EXPECT_NEAR(GuessFlaserGeometry(180).angle_increment_rad, 1 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(181).angle_increment_rad, 1 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(361).angle_increment_rad, 0.5 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(360).angle_increment_rad, 0.5 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(401).angle_min_rad, -50 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(401).angle_increment_rad, 0.25 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(181).angle_min_rad, -90 * kDeg, 1e-12);
+}
+
+TEST(CarmenLog, FlaserLaserPoseGivesTheMountingPose) {
+  // Laser 0.1 m ahead of the base; the robot at (1, 2) facing +y.
+  const std::string path = Write("omnimerge_carmen_mount.clf",
+      "FLASER 2 1.0 1.0 1.0 2.1 1.5707963 1.0 2.0 1.5707963 5.0 host 5.0\n"
+      "FLASER 2 1.0 1.0 9.0 2.0 1.5707963 1.0 2.0 1.5707963 6.0 host 6.0\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  ASSERT_EQ(log->scans, 2);
+  const auto& near = std::get<LaserScan>(log->records[1].data);
+  EXPECT_NEAR(near.X_BL.x, 0.1, 1e-6);
+  EXPECT_NEAR(near.X_BL.y, 0.0, 1e-6);
+  EXPECT_NEAR(near.X_BL.theta, 0.0, 1e-6);
+  // An 8 m "offset" is another frame, not a mounting: the laser sits at the base.
+  const auto& far = std::get<LaserScan>(log->records[3].data);
+  EXPECT_EQ(far.X_BL.x, 0.0);
+  EXPECT_EQ(far.X_BL.y, 0.0);
+}
+
+TEST(CarmenLog, ReadsEachScanOnceWhenALogRepeatsItInSeveralLineKinds) {
+  // A CARMEN logger writes each scan as RAWLASER1 and ROBOTLASER1; a
+  // converted log adds FLASER. Two scans, each written three times.
+  std::string text;
+  for (const char* stamp : {"1.0", "2.0"}) {
+    const std::string s = stamp;
+    text += "RAWLASER1 0 -1.5707963 3.1415926 1.5707963 8.0 0.01 0 3 1 2 3 0 " + s + " h " + s + "\n";
+    text += "ROBOTLASER1 0 -1.5707963 3.1415926 1.5707963 8.0 0.01 0 3 1 2 3 0 "
+            "0 0 0 0 0 0 0 0 0 0 0 " + s + " h " + s + "\n";
+    text += "FLASER 3 1 2 3 0 0 0 0 0 0 " + s + " h " + s + "\n";
+  }
+  auto log = ReadCarmenLog(Write("omnimerge_carmen_dup.clf", text));
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_TRUE(log->problems.empty()) << log->problems.front();
+  EXPECT_EQ(log->scans, 2);
+  EXPECT_EQ(log->laser_message, "ROBOTLASER1");
+  EXPECT_EQ(log->duplicate_scans_ignored, 4);
+  for (const LogRecord& r : log->records) {
+    if (const auto* s = std::get_if<LaserScan>(&r.data)) {
+      EXPECT_FLOAT_EQ(s->range_max, 8.0f);
+    }
+  }
+}
+
 TEST(CarmenLog, ReadsRealUrgScans) {
   const std::string path = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
   auto log = ReadCarmenLog(path);
