@@ -1,5 +1,5 @@
-// Laser SLAM on more real logs: the SLAM-corrected Freiburg 079 and Intel
-// Research Lab CARMEN logs (shared/data/laser/corrected/*.log.gz; the Intel
+// Laser SLAM on more real logs: the SLAM-corrected Freiburg 079, Intel
+// Research Lab and ACES CARMEN logs (shared/data/laser/corrected/*.log.gz; the Intel
 // one keeps one scan per 0.7-1 m, so its steps are long). Their poses are
 // the reference; the odometry the filter sees is that path with seeded noise
 // on every step (the model of scripts/carmen_corrected_relations.py: 1 sigma
@@ -107,7 +107,7 @@ struct Errors {
 };
 
 // EKF, then the pose graph, on the prepared log; the relation errors.
-Errors RunGraph(const Prepared& p) {
+Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   Errors e;
   EkfSlamOptions o = LaserLogSlamOptions();
   o.keep_scans = true;
@@ -117,7 +117,7 @@ Errors RunGraph(const Prepared& p) {
   EXPECT_TRUE(robot.ok()) << robot.status().message();
   if (!slam.ok() || !robot.ok()) return e;
   EXPECT_TRUE(app::ReplayAll(**robot, *slam).ok());
-  auto g = OptimizePoseGraph(*slam);
+  auto g = OptimizePoseGraph(*slam, graph_options);
   EXPECT_TRUE(g.ok()) << g.status().message();
   if (!g.ok()) return e;
   auto all = EvaluateRelations(g->poses, p.relations);
@@ -160,6 +160,28 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_LT(e.loops.translational_error_mean, 0.2);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.place_loops, 0);
+}
+
+TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {
+  // ACES, one scan per metre: the first revisit comes after 170 m and more
+  // than 15 m of drift, in a corridor where PSM started 1 m along it fits as
+  // well. The neighbours' matches (4 nodes each side) pick the true alias.
+  // Measured on these draws: loops 0.07-0.32 m with the disambiguation; 3 of 4
+  // draws stay 8-12 m open when every ambiguous match is refused.
+  PoseGraphOptions refuse_ambiguous;
+  refuse_ambiguous.place_disambiguation_nodes = 0;
+  for (uint64_t seed : {1, 2, 4}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed);
+    ASSERT_GE(p.loops.size(), 6u);
+    const Errors e = RunGraph(p);
+    EXPECT_EQ(e.all.skipped, 0);
+    EXPECT_LT(e.all.translational_error_mean, 0.07);
+    EXPECT_LT(e.loops.translational_error_mean, 0.5);
+    if (seed == 1) {
+      EXPECT_GT(RunGraph(p, refuse_ambiguous).loops.translational_error_mean, 5.0);
+    }
+  }
 }
 
 }  // namespace

@@ -62,6 +62,17 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
     Pose2 X_ji;
     Eigen::Matrix3d cov;
   };
+  // Does PSM, started where loop X_ji (node i in node j's frame) puts node
+  // i + d in node j + d's frame, land there? Both passes usually run the same way.
+  const auto agrees_at = [&](int j, int i, const Pose2& X_ji, int d) {
+    const int i2 = i + d, j2 = j + d;
+    if (i2 < 0 || i2 >= n || j2 < 0 || j2 >= n || !in.scans[i2] || !in.scans[j2]) return false;
+    const Pose2 predicted = pose(j2).Between(pose(j)) * X_ji * pose(i).Between(pose(i2));
+    if (TranslationDistance(predicted, Pose2::Identity()) > 2.0) return false;
+    const std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j2], *in.scans[i2], predicted);
+    return m && m->overlap >= o.grid_min_overlap && TranslationDistance(m->X_PC, predicted) <= o.place_agree_m &&
+           RotationDistance(m->X_PC, predicted) <= o.place_agree_rad;
+  };
   std::vector<Match> found;
   for (size_t q = 0; q < kf.size(); ++q) {
     const int i = kf[q];
@@ -91,15 +102,41 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       if (!m) continue;
       // Unique: PSM started a metre off in any direction must not find
       // another pose that fits as well (a corridor's alias along it does).
-      bool ambiguous = false;
-      for (int g = 0; g < 4 && !ambiguous && o.place_ambiguity_m > 0; ++g) {
+      std::vector<ScanStep> rivals;
+      for (int g = 0; g < 4 && o.place_ambiguity_m > 0; ++g) {
         const double a = g * M_PI / 2;
         const Pose2 start{m->X_PC.x + o.place_ambiguity_m * std::cos(a),
                           m->X_PC.y + o.place_ambiguity_m * std::sin(a), m->X_PC.theta};
-        const std::optional<ScanStep> other = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
-        ambiguous = other && other->overlap >= o.grid_min_overlap &&
-                    TranslationDistance(other->X_PC, m->X_PC) > 0.5 * o.place_ambiguity_m &&
-                    other->residual_m <= o.place_ambiguity_residual_ratio * m->residual_m;
+        std::optional<ScanStep> other = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
+        if (other && other->overlap >= o.grid_min_overlap &&
+            TranslationDistance(other->X_PC, m->X_PC) > 0.5 * o.place_ambiguity_m &&
+            other->residual_m <= o.place_ambiguity_residual_ratio * m->residual_m) {
+          rivals.push_back(std::move(*other));
+        }
+      }
+      // An alias for one scan pair may not be one for its neighbours: the
+      // match (or a rival) that the neighbours confirm clearly best is kept.
+      bool ambiguous = !rivals.empty();
+      if (ambiguous && o.place_disambiguation_nodes > 0) {
+        const auto score = [&](const Pose2& X_ji) {
+          int hits = 0;
+          for (int d = 1; d <= o.place_disambiguation_nodes; ++d) {
+            hits += agrees_at(j, i, X_ji, -d) + agrees_at(j, i, X_ji, d);
+          }
+          return hits;
+        };
+        rivals.push_back(std::move(*m));
+        std::vector<int> hits;
+        for (const ScanStep& r : rivals) hits.push_back(score(r.X_PC));
+        const size_t best = std::max_element(hits.begin(), hits.end()) - hits.begin();
+        int second = 0;
+        for (size_t r = 0; r < hits.size(); ++r) {
+          if (r != best && TranslationDistance(rivals[r].X_PC, rivals[best].X_PC) > 0.5 * o.place_ambiguity_m) {
+            second = std::max(second, hits[r]);
+          }
+        }
+        m = std::move(rivals[best]);
+        ambiguous = hits[best] < o.place_disambiguation_min_hits || hits[best] < second + o.place_disambiguation_margin;
       }
       if (ambiguous) continue;
       const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
@@ -118,19 +155,8 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   // few steps from i matched by PSM from where this match predicts it, near
   // the node as far from j (both passes usually run the same way).
   const auto predicted_support = [&](const Match& A) {
-    if (o.place_support_nodes <= 0) return false;
-    for (int d : {-o.place_support_nodes, o.place_support_nodes}) {
-      const int i2 = A.i + d, j2 = A.j + d;
-      if (i2 < 0 || i2 >= n || j2 < 0 || j2 >= n || !in.scans[i2] || !in.scans[j2]) continue;
-      const Pose2 predicted = pose(j2).Between(pose(A.j)) * A.X_ji * pose(A.i).Between(pose(i2));
-      if (TranslationDistance(predicted, Pose2::Identity()) > 2.0) continue;
-      const std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j2], *in.scans[i2], predicted);
-      if (m && m->overlap >= o.grid_min_overlap && TranslationDistance(m->X_PC, predicted) <= o.place_agree_m &&
-          RotationDistance(m->X_PC, predicted) <= o.place_agree_rad) {
-        return true;
-      }
-    }
-    return false;
+    return o.place_support_nodes > 0 && (agrees_at(A.j, A.i, A.X_ji, -o.place_support_nodes) ||
+                                         agrees_at(A.j, A.i, A.X_ji, o.place_support_nodes));
   };
   std::vector<PoseGraphInput::Edge> edges;
   for (size_t a = 0; a < found.size(); ++a) {
@@ -177,6 +203,9 @@ Status PoseGraphOptions::Validate() const {
       !(place_agree_m > 0) || !(place_agree_rad > 0) || !(place_rotation_per_m >= 0) ||
       !(place_max_rotation_rad > 0) || !(place_ambiguity_m >= 0) || !(place_ambiguity_residual_ratio >= 1)) {
     return InvalidArgument("pose graph: place-search spacings, distances and agreements must be > 0");
+  }
+  if (place_disambiguation_nodes < 0 || place_disambiguation_min_hits < 1 || place_disambiguation_margin < 1) {
+    return InvalidArgument("pose graph: place disambiguation needs nodes >= 0, min hits >= 1, margin >= 1");
   }
   if (!(loop_covariance_scale > 0) || !(loop_cauchy_sigma > 0) || !(loop_outlier_chi2 > 0) ||
       !(huber_sigma >= 0) ||

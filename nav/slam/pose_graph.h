@@ -40,7 +40,13 @@
 // off in any of 4 directions finds another pose with a residual within
 // `place_ambiguity_residual_ratio` (measured on the Intel log: of 133
 // supported matches 72 were wrong without these two checks, corridor aliases
-// and symmetric corridors seen both ways; with them 5 of 56). A match is kept
+// and symmetric corridors seen both ways; with them 5 of 56) -- unless the
+// neighbours decide: of the match and its rivals, the one under which the
+// most of the `place_disambiguation_nodes` node pairs on each side (i + d
+// against j + d) land where it predicts them (see the support check below)
+// is kept when it has `place_disambiguation_min_hits` such pairs and
+// `place_disambiguation_margin` more than any rival (ACES: the first loop
+// is closed on 4 of 4 noise draws instead of 1). A match is kept
 // only when another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
 // must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
@@ -95,6 +101,9 @@ struct PoseGraphOptions {
   double place_max_rotation_rad = 1.0;  // ... capped (a symmetric corridor seen both ways is an alias at pi)
   double place_ambiguity_m = 1.0;     // m, starts this far off must not find another pose as good (0 = no check)
   double place_ambiguity_residual_ratio = 1.25;  // "as good": residual within this factor
+  int place_disambiguation_nodes = 4;  // nodes each side whose matches decide between aliases (0 = refuse all)
+  int place_disambiguation_min_hits = 3;  // neighbour pairs the kept alias needs ...
+  int place_disambiguation_margin = 2;    // ... and more than any rival by this many
   int place_support_nodes = 2;         // nodes; the predicted-support check looks this far (0 = off)
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
   double place_agree_m = 0.3;         // m, how well two supporting matches must agree ...
@@ -134,6 +143,9 @@ struct PoseGraphOptions {
     v("place_max_rotation", place_max_rotation_rad, "rad");
     v("place_ambiguity", place_ambiguity_m, "m");
     v("place_ambiguity_residual_ratio", place_ambiguity_residual_ratio, "factor");
+    v("place_disambiguation_nodes", place_disambiguation_nodes, "nodes");
+    v("place_disambiguation_min_hits", place_disambiguation_min_hits, "pairs");
+    v("place_disambiguation_margin", place_disambiguation_margin, "pairs");
     v("place_support_nodes", place_support_nodes, "nodes");
     v("place_support_path", place_support_path_m, "m");
     v("place_agree", place_agree_m, "m");
