@@ -163,11 +163,11 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
 }
 
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {
-  // ACES, one scan per metre: the first revisit comes after 170 m and more
-  // than 15 m of drift, in a corridor where PSM started 1 m along it fits as
-  // well. The neighbours' matches (4 nodes each side) pick the true alias.
-  // Measured on these draws: loops 0.07-0.32 m with the disambiguation; 3 of 4
-  // draws stay 8-12 m open when every ambiguous match is refused.
+  // ACES, one scan per metre: the first revisit comes after 170 m and metres
+  // of drift, in a corridor where PSM started 1 m along it fits as well. The
+  // neighbours' matches (4 nodes each side) pick the true alias. Measured on
+  // draws 1-8: loops 0.05-0.45 m with the disambiguation; 7 of 8 draws stay
+  // 2.6-10 m open when every ambiguous match is refused (draw 2: 10.1 m).
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   for (uint64_t seed : {1, 2, 4}) {
@@ -178,7 +178,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_EQ(e.all.skipped, 0);
     EXPECT_LT(e.all.translational_error_mean, 0.07);
     EXPECT_LT(e.loops.translational_error_mean, 0.5);
-    if (seed == 1) {
+    if (seed == 2) {
       EXPECT_GT(RunGraph(p, refuse_ambiguous).loops.translational_error_mean, 5.0);
     }
   }

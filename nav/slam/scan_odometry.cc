@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 namespace omnimerge::nav {
 
@@ -18,6 +19,10 @@ Status ScanOdometryOptions::Validate() const {
   if (!(odometry_gate_m > 0) || !(odometry_gate_rad > 0) || !(odometry_gate_fraction >= 0) ||
       !std::isfinite(odometry_gate_m + odometry_gate_rad + odometry_gate_fraction)) {
     return InvalidArgument("scan odometry: odometry gates must be > 0 and the fraction >= 0");
+  }
+  if (!(spread_rotation_rad >= 0) || !(spread_translation_m >= 0) || !(spread_fraction >= 0) ||
+      !std::isfinite(spread_rotation_rad + spread_translation_m + spread_fraction)) {
+    return InvalidArgument("scan odometry: spread of the guesses must be finite and >= 0");
   }
   return Status::Ok();
 }
@@ -57,16 +62,31 @@ bool ScanStepMatcher::WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) c
 
 ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const Pose2& odom,
                                const Eigen::Matrix3d& odom_cov) {
-  Pose2 guesses[3] = {odom, last_step_.value_or(odom), Pose2::Identity()};
+  constexpr int kBaseGuesses = 3;  // odometry, constant velocity, no motion
+  std::vector<Pose2> guesses = {odom, last_step_.value_or(odom), Pose2::Identity()};
   guesses[0].theta = NormalizeAngle(odom.theta * options_.odometry_rotation_scale);
   // Stale odometry reports no motion at all; the increment after a stale run
   // holds the whole run (a jump). Neither says what this step did.
   const bool stale = TranslationDistance(odom, Pose2::Identity()) < 1e-5;
   const bool trusted = !stale && !last_odometry_stale_;
   last_odometry_stale_ = stale;
+  // Trusted odometry: more starts around it, for steps whose basin the
+  // three guesses miss (a big turn over a metre of travel).
+  if (trusted && options_.spread_guesses) {
+    const Pose2 o = guesses[0];
+    const double dtheta = options_.spread_rotation_rad + options_.spread_fraction * std::abs(o.theta);
+    const double dxy = options_.spread_translation_m +
+                       options_.spread_fraction * TranslationDistance(o, Pose2::Identity());
+    guesses.push_back({o.x, o.y, NormalizeAngle(o.theta - dtheta)});
+    guesses.push_back({o.x, o.y, NormalizeAngle(o.theta + dtheta)});
+    guesses.push_back({o.x + dxy, o.y, o.theta});
+    guesses.push_back({o.x - dxy, o.y, o.theta});
+    guesses.push_back({o.x, o.y + dxy, o.theta});
+    guesses.push_back({o.x, o.y - dxy, o.theta});
+  }
   std::optional<ScanStep> best, best_in_gate;
   bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
-  for (int g = 0; g < 3; ++g) {
+  for (int g = 0; g < static_cast<int>(guesses.size()); ++g) {
     if (g == 1 && !last_step_) continue;
     bool dup = false;  // the same guess twice gives the same answer
     for (int h = 0; h < g; ++h) {
@@ -77,7 +97,8 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
     const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
     if (g == 0) odometry_guess_in_gate = in_gate;
-    if (!m.ok()) continue;
+    // A spread start's match outside the gate says nothing against the odometry.
+    if (!m.ok() || (g >= kBaseGuesses && !in_gate)) continue;
     ScanStep s = FromMatch(m);
     s.guess = g;
     std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
@@ -91,7 +112,10 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     best.reset();
   }
   if (best && best->corridor) {
-    const Pose2 prior = last_step_.value_or(odom);
+    Pose2 prior = last_step_.value_or(odom);
+    // Constant velocity fails where the robot changed speed (after turning on
+    // the spot, say): trusted odometry that disagrees with it wins.
+    if (trusted && !WithinOdometryGate(guesses[0], prior)) prior = guesses[0];
     Eigen::Matrix3d info_s;
     const Eigen::Matrix3d C = 0.5 * (best->covariance + best->covariance.transpose());
     info_s = C.inverse();

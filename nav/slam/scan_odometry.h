@@ -23,11 +23,22 @@
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
 // the steps. The gate is wide enough for the MIT log's rotation over-reported
 // by 25 %.
+// When the odometry is trusted (`spread_guesses`), PSM also starts from 6
+// poses around it: turned by +-(`spread_rotation_rad` + `spread_fraction` of
+// the turn), and moved by +-(`spread_translation_m` + `spread_fraction` of the
+// step) along either axis; their matches count only inside the gate. Reason:
+// a big turn over a metre of travel (the subsampled logs) has a basin the
+// three guesses miss, and PSM from the true pose finds a residual half as
+// large (the biased-odometry draws: ACES steps more than 0.15 m or 0.03 rad
+// off 37 -> 31 of 439, summed heading error 1.46 -> 0.69 rad; Intel 75 -> 53
+// of 909; with the prior below).
 // In a corridor PSM cannot measure the motion along it (its covariance says
 // so, psm.h); the step then is fused (information form) with a translation
 // prior with `corridor_prior_sigma_m` per axis and no information on the
 // rotation: the previous step (constant velocity), or the odometry increment
-// when there is none. (The trusted odometry increment as the prior was tried:
+// when there is none or when the odometry is trusted and the previous step
+// is outside its gate (the robot changed speed: after turning on the spot,
+// constant velocity said "no motion" for a 0.9 m step on Intel). (The trusted odometry increment as the prior was tried:
 // the MIT EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
 // When no guess gives an accepted match, or none the odometry allows while
 // PSM from the odometry ended near it (refused for overlap, say), the step
@@ -57,6 +68,10 @@ struct ScanOdometryOptions {
   double odometry_gate_m = 0.25;          // m, a match may differ from trusted odometry by this ...
   double odometry_gate_rad = 0.2;         // rad ...
   double odometry_gate_fraction = 0.3;    // ... plus this fraction of the odometry step
+  bool spread_guesses = true;             // 6 more starts around trusted odometry, see above
+  double spread_rotation_rad = 0.05;      // rad, turned either way by this ...
+  double spread_translation_m = 0.1;      // m, or moved along either axis by this ...
+  double spread_fraction = 0.1;           // ... plus this fraction of the odometry turn / step
 
   Status Validate() const;
   template <typename V>
@@ -71,6 +86,10 @@ struct ScanOdometryOptions {
     v("odometry_gate", odometry_gate_m, "m");
     v("odometry_gate_rotation", odometry_gate_rad, "rad");
     v("odometry_gate_fraction", odometry_gate_fraction, "fraction of the step");
+    v("spread_guesses", spread_guesses, "bool");
+    v("spread_rotation", spread_rotation_rad, "rad");
+    v("spread_translation", spread_translation_m, "m");
+    v("spread_fraction", spread_fraction, "fraction of the step");
   }
 };
 
@@ -78,7 +97,7 @@ struct ScanStep {
   Pose2 X_PC;            // current base in the previous scan's base (m, rad)
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x m, y m, theta rad)
   bool matched = false;  // false: odometry fallback
-  int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion
+  int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion, 3-8 spread
   bool odometry_trusted = false;  // the odometry gate and corridor prior applied
   double residual_m = 0; // m, PSM's mean |range residual| of the winner
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
