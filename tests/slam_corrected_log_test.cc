@@ -19,6 +19,7 @@
 #include "app/log_tools.h"
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/pose_graph.h"
+#include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
 
 namespace omnimerge::nav {
@@ -182,6 +183,45 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
       EXPECT_GT(RunGraph(p, refuse_ambiguous).loops.translational_error_mean, 5.0);
     }
   }
+}
+
+TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
+  // ACES steps are a metre and up to 40 degrees: some have a basin none of
+  // odometry, constant velocity and no motion lands in. Six more starts around
+  // trusted odometry (scan_odometry.h) must give fewer wrong steps (over
+  // 0.15 m or 0.03 rad off) and less heading drift, on the same scans and
+  // odometry. Measured on draws 1-4: 38 -> 37, 34 -> 31, 40 -> 32, 36 -> 32
+  // wrong of 439; summed heading error 0.94-1.24 -> 0.52-0.74 rad.
+  const Prepared p = Prepare("aces", 2);
+  EkfSlamOptions o = LaserLogSlamOptions();
+  o.keep_scans = true;
+  auto slam = EkfSlam::Create(o);
+  ASSERT_TRUE(slam.ok());
+  auto robot = app::OpenRecordedRun(p.log);
+  ASSERT_TRUE(robot.ok()) << robot.status().message();
+  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  const auto& nodes = slam->nodes();
+  ASSERT_GT(nodes.size(), 400u);
+  ASSERT_LE(nodes.size(), p.relations.size() + 1);
+  int wrong[2] = {0, 0};
+  double drift[2] = {0, 0};  // rad, summed heading error
+  for (int spread = 0; spread < 2; ++spread) {
+    ScanOdometryOptions so = o.steps;
+    so.spread_guesses = spread == 1;
+    ScanStepMatcher steps(so);
+    for (size_t i = 1; i < nodes.size(); ++i) {
+      const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
+      const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
+      const Pose2& truth = p.relations[i - 1].delta;  // the consecutive pairs come first
+      const double dtheta = NormalizeAngle(s.X_PC.theta - truth.theta);
+      drift[spread] += dtheta;
+      wrong[spread] += TranslationDistance(s.X_PC, truth) > 0.15 || std::abs(dtheta) > 0.03;
+    }
+  }
+  std::printf("wrong steps %d -> %d of %zu, summed heading error %.3f -> %.3f rad\n", wrong[0], wrong[1],
+              nodes.size() - 1, drift[0], drift[1]);
+  EXPECT_LT(wrong[1], wrong[0]);
+  EXPECT_LT(std::abs(drift[1]), std::abs(drift[0]));
 }
 
 }  // namespace
