@@ -273,24 +273,29 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   const ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
+  // Place edges are plain least squares until the first local round has
+  // found the loop edges around them, then Cauchy like the other loops.
+  std::vector<ceres::LossFunctionWrapper*> place_losses;
+  const auto make_place_edges_robust = [&] {
+    if (place_losses.empty()) return;
+    for (auto* w : place_losses) w->Reset(new ceres::CauchyLoss(o.loop_cauchy_sigma), ceres::TAKE_OWNERSHIP);
+    place_losses.clear();
+    ceres::Solve(so, &problem, &summary);
+    ++res.rounds;
+  };
   if (o.place_search && o.place_candidates > 0) {
-    const std::vector<PoseGraphInput::Edge> place = PlaceLoops(in, path, pose, matcher, o, &res);
-    if (!place.empty()) {
-      // Plain least squares for one solve, then Cauchy like the other loops.
-      std::vector<ceres::LossFunctionWrapper*> wrappers;
-      for (const auto& e : place) {
-        auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
-        if (add(e, w)) {
-          wrappers.push_back(w);
-          tried.insert({e.a, e.b});
-        } else {
-          delete w;
-        }
+    for (const auto& e : PlaceLoops(in, path, pose, matcher, o, &res)) {
+      auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
+      if (add(e, w)) {
+        place_losses.push_back(w);
+        tried.insert({e.a, e.b});
+      } else {
+        delete w;
       }
+    }
+    if (!place_losses.empty()) {
       ceres::Solve(so, &problem, &summary);
-      for (auto* w : wrappers) w->Reset(new ceres::CauchyLoss(o.loop_cauchy_sigma), ceres::TAKE_OWNERSHIP);
-      ceres::Solve(so, &problem, &summary);
-      res.rounds += 2;
+      ++res.rounds;
     }
   }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
@@ -344,10 +349,14 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
         if (add(e)) ++added;
       }
     }
+    if (added > 0) {
+      ceres::Solve(so, &problem, &summary);
+      ++res.rounds;
+    }
+    make_place_edges_robust();
     if (added == 0) break;
-    ceres::Solve(so, &problem, &summary);
-    ++res.rounds;
   }
+  make_place_edges_robust();  // when there was no local round
   // Robust edges the optimum does not agree with (squared whitened residual
   // over loop_outlier_chi2, without the loss) are wrong matches: removed, and
   // the graph solved again, until none is left.

@@ -55,8 +55,11 @@
 // match predicts it against the node as far from j, lands within
 // `place_agree_m` and `place_agree_rad` of the prediction (sparse logs: the
 // one match kept on ACES with seed-1 noise has no partner). Kept matches
-// become loop edges that are plain least squares for one solve (a Cauchy loss
-// from a 15 m error would not pull at all) and then Cauchy like the others.
+// become loop edges that are plain least squares (a Cauchy loss from a 15 m
+// error would not pull at all) until the first local round has found the
+// loop edges around them, then Cauchy like the others (switched right after
+// the first solve, one edge alone could not hold an 8 m closure against the
+// bent chain and the loop sprang open again: ACES seed 1).
 // At the end, robust edges (loops; observations unless `robust_observations`
 // is off) the optimum disagrees with (squared whitened residual over
 // `loop_outlier_chi2`) are removed and the graph solved again, until none is.
