@@ -21,7 +21,9 @@ Status ScanOdometryOptions::Validate() const {
     return InvalidArgument("scan odometry: odometry gates must be > 0 and the fraction >= 0");
   }
   if (!(spread_rotation_rad >= 0) || !(spread_translation_m >= 0) || !(spread_fraction >= 0) ||
-      !std::isfinite(spread_rotation_rad + spread_translation_m + spread_fraction)) {
+      !(spread_min_step_m >= 0) || !(spread_min_turn_rad >= 0) ||
+      !std::isfinite(spread_rotation_rad + spread_translation_m + spread_fraction + spread_min_step_m +
+                     spread_min_turn_rad)) {
     return InvalidArgument("scan odometry: spread of the guesses must be finite and >= 0");
   }
   return Status::Ok();
@@ -70,10 +72,35 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   const bool stale = TranslationDistance(odom, Pose2::Identity()) < 1e-5;
   const bool trusted = !stale && !last_odometry_stale_;
   last_odometry_stale_ = stale;
-  // Trusted odometry: more starts around it, for steps whose basin the
-  // three guesses miss (a big turn over a metre of travel).
-  if (trusted && options_.spread_guesses) {
-    const Pose2 o = guesses[0];
+  std::optional<ScanStep> best, best_in_gate;
+  bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
+  const auto try_guesses = [&](int from) {
+    for (int g = from; g < static_cast<int>(guesses.size()); ++g) {
+      if (g == 1 && !last_step_) continue;
+      bool dup = false;  // the same guess twice gives the same answer
+      for (int h = 0; h < g; ++h) {
+        dup = dup || (TranslationDistance(guesses[g], guesses[h]) < 0.01 &&
+                      RotationDistance(guesses[g], guesses[h]) < 0.01);
+      }
+      if (dup) continue;
+      const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
+      const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
+      if (g == 0) odometry_guess_in_gate = in_gate;
+      // A spread start's match outside the gate says nothing against the odometry.
+      if (!m.ok() || (g >= kBaseGuesses && !in_gate)) continue;
+      ScanStep s = FromMatch(m);
+      s.guess = g;
+      std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
+      if (!slot || s.residual_m < slot->residual_m - 1e-6) slot = s;
+    }
+  };
+  try_guesses(0);
+  // Trusted odometry over a long step or turn (or no match inside its gate):
+  // more starts around it, for basins the three guesses miss.
+  const Pose2 o = guesses[0];
+  const bool long_step = TranslationDistance(o, Pose2::Identity()) >= options_.spread_min_step_m ||
+                         std::abs(o.theta) >= options_.spread_min_turn_rad;
+  if (trusted && options_.spread_guesses && (long_step || !best_in_gate)) {
     const double dtheta = options_.spread_rotation_rad + options_.spread_fraction * std::abs(o.theta);
     const double dxy = options_.spread_translation_m +
                        options_.spread_fraction * TranslationDistance(o, Pose2::Identity());
@@ -83,26 +110,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     guesses.push_back({o.x - dxy, o.y, o.theta});
     guesses.push_back({o.x, o.y + dxy, o.theta});
     guesses.push_back({o.x, o.y - dxy, o.theta});
-  }
-  std::optional<ScanStep> best, best_in_gate;
-  bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
-  for (int g = 0; g < static_cast<int>(guesses.size()); ++g) {
-    if (g == 1 && !last_step_) continue;
-    bool dup = false;  // the same guess twice gives the same answer
-    for (int h = 0; h < g; ++h) {
-      dup = dup || (TranslationDistance(guesses[g], guesses[h]) < 0.01 &&
-                    RotationDistance(guesses[g], guesses[h]) < 0.01);
-    }
-    if (dup) continue;
-    const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
-    const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
-    if (g == 0) odometry_guess_in_gate = in_gate;
-    // A spread start's match outside the gate says nothing against the odometry.
-    if (!m.ok() || (g >= kBaseGuesses && !in_gate)) continue;
-    ScanStep s = FromMatch(m);
-    s.guess = g;
-    std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
-    if (!slot || s.residual_m < slot->residual_m - 1e-6) slot = s;
+    try_guesses(kBaseGuesses);
   }
   // A match the odometry allows wins; a match it does not is used only when
   // the odometry's own guess went astray too (then the odometry was wrong).

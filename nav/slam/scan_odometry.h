@@ -23,8 +23,9 @@
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
 // the steps. The gate is wide enough for the MIT log's rotation over-reported
 // by 25 %.
-// When the odometry is trusted (`spread_guesses`), PSM also starts from 6
-// poses around it: turned by +-(`spread_rotation_rad` + `spread_fraction` of
+// When the odometry is trusted (`spread_guesses`) and the step is long (at
+// least `spread_min_step_m` or `spread_min_turn_rad`; or no match landed in
+// the gate), PSM also starts from 6 poses around it: turned by +-(`spread_rotation_rad` + `spread_fraction` of
 // the turn), and moved by +-(`spread_translation_m` + `spread_fraction` of the
 // step) along either axis; their matches count only inside the gate. Reason:
 // a big turn over a metre of travel (the subsampled logs) has a basin the
@@ -72,6 +73,8 @@ struct ScanOdometryOptions {
   double spread_rotation_rad = 0.05;      // rad, turned either way by this ...
   double spread_translation_m = 0.1;      // m, or moved along either axis by this ...
   double spread_fraction = 0.1;           // ... plus this fraction of the odometry turn / step
+  double spread_min_step_m = 0.4;         // m, spread only steps this long ...
+  double spread_min_turn_rad = 0.25;      // rad, ... or turns this large (or with no match in the gate)
 
   Status Validate() const;
   template <typename V>
@@ -90,6 +93,8 @@ struct ScanOdometryOptions {
     v("spread_rotation", spread_rotation_rad, "rad");
     v("spread_translation", spread_translation_m, "m");
     v("spread_fraction", spread_fraction, "fraction of the step");
+    v("spread_min_step", spread_min_step_m, "m");
+    v("spread_min_turn", spread_min_turn_rad, "rad");
   }
 };
 
