@@ -167,8 +167,8 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // ACES, one scan per metre: the first revisit comes after 170 m and metres
   // of drift, in a corridor where PSM started 1 m along it fits as well. The
   // neighbours' matches (4 nodes each side) pick the true alias. Measured on
-  // draws 1-8: loops 0.05-0.45 m with the disambiguation; 7 of 8 draws stay
-  // 2.6-10 m open when every ambiguous match is refused (draw 2: 10.1 m).
+  // draws 1-8: loops 0.05-0.39 m with the disambiguation; 7 of 8 draws stay
+  // 2.6-9.7 m open when every ambiguous match is refused (draw 2: 9.7 m).
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   for (uint64_t seed : {1, 2, 4}) {

@@ -46,7 +46,7 @@
 // against j + d) land where it predicts them (see the support check below)
 // is kept when it has `place_disambiguation_min_hits` such pairs and
 // `place_disambiguation_margin` more than any rival (ACES: the first loop
-// is closed on 4 of 4 noise draws instead of 1). A match is kept
+// is closed on 8 of 8 noise draws instead of 1). A match is kept
 // only when another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
 // must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
