@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -107,17 +108,24 @@ struct Errors {
   PoseGraphResult graph;
 };
 
-// EKF, then the pose graph, on the prepared log; the relation errors.
-Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
-  Errors e;
+// The EKF over the prepared log, keeping the scans (the pose graph needs them).
+std::optional<EkfSlam> RunEkf(const Prepared& p) {
   EkfSlamOptions o = LaserLogSlamOptions();
   o.keep_scans = true;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
   auto robot = app::OpenRecordedRun(p.log);
   EXPECT_TRUE(robot.ok()) << robot.status().message();
-  if (!slam.ok() || !robot.ok()) return e;
+  if (!slam.ok() || !robot.ok()) return std::nullopt;
   EXPECT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  return std::move(*slam);
+}
+
+// EKF, then the pose graph, on the prepared log; the relation errors.
+Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
+  Errors e;
+  const std::optional<EkfSlam> slam = RunEkf(p);
+  if (!slam) return e;
   auto g = OptimizePoseGraph(*slam, graph_options);
   EXPECT_TRUE(g.ok()) << g.status().message();
   if (!g.ok()) return e;
@@ -193,20 +201,15 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   // odometry. Measured on draws 1-4: 38 -> 37, 34 -> 31, 40 -> 32, 36 -> 32
   // wrong of 439; summed heading error 0.94-1.24 -> 0.52-0.74 rad.
   const Prepared p = Prepare("aces", 2);
-  EkfSlamOptions o = LaserLogSlamOptions();
-  o.keep_scans = true;
-  auto slam = EkfSlam::Create(o);
-  ASSERT_TRUE(slam.ok());
-  auto robot = app::OpenRecordedRun(p.log);
-  ASSERT_TRUE(robot.ok()) << robot.status().message();
-  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  const std::optional<EkfSlam> slam = RunEkf(p);
+  ASSERT_TRUE(slam);
   const auto& nodes = slam->nodes();
   ASSERT_GT(nodes.size(), 400u);
   ASSERT_LE(nodes.size(), p.relations.size() + 1);
   int wrong[2] = {0, 0};
   double drift[2] = {0, 0};  // rad, summed heading error
   for (int spread = 0; spread < 2; ++spread) {
-    ScanOdometryOptions so = o.steps;
+    ScanOdometryOptions so = LaserLogSlamOptions().steps;
     so.spread_guesses = spread == 1;
     ScanStepMatcher steps(so);
     for (size_t i = 1; i < nodes.size(); ++i) {

@@ -25,9 +25,11 @@
 // by 25 %.
 // When the odometry is trusted (`spread_guesses`) and the step is long (at
 // least `spread_min_step_m` or `spread_min_turn_rad`; or no match landed in
-// the gate), PSM also starts from 6 poses around it: turned by +-(`spread_rotation_rad` + `spread_fraction` of
-// the turn), and moved by +-(`spread_translation_m` + `spread_fraction` of the
-// step) along either axis; their matches count only inside the gate. Reason:
+// the gate), PSM also starts from 6 poses around it: turned by
+// +-(`spread_rotation_rad` + `spread_fraction` of the turn), and moved by
+// +-(`spread_translation_m` + `spread_fraction` of the step) along either
+// axis; their matches count only inside the gate. Short steps (dense logs)
+// are left alone: spreading them too made FR079 1.6x slower for nothing. Reason:
 // a big turn over a metre of travel (the subsampled logs) has a basin the
 // three guesses miss, and PSM from the true pose finds a residual half as
 // large (the biased-odometry draws: ACES steps more than 0.15 m or 0.03 rad
@@ -39,8 +41,9 @@
 // rotation: the previous step (constant velocity), or the odometry increment
 // when there is none or when the odometry is trusted and the previous step
 // is outside its gate (the robot changed speed: after turning on the spot,
-// constant velocity said "no motion" for a 0.9 m step on Intel). (The trusted odometry increment as the prior was tried:
-// the MIT EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
+// constant velocity said "no motion" for a 0.9 m step on Intel). (The trusted
+// odometry increment as the prior for every corridor step was tried: the MIT
+// EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
 // When no guess gives an accepted match, or none the odometry allows while
 // PSM from the odometry ended near it (refused for overlap, say), the step
 // is the odometry increment, `matched` false, with the
