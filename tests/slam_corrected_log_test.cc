@@ -160,7 +160,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   // One scan per metre or so: wrong steps (a corridor matched as "no motion")
   // and loops beyond the local search radius are what this checks
   // (docs/slam.md: 0.336 m before the odometry gate, the place search and the
-  // robust observation edges; 0.034-0.036 m after, with the script's noise).
+  // robust observation edges; 0.032 m now, with the script's noise and the test's own).
   const Prepared p = Prepare("intel", 1);
   ASSERT_GT(p.loops.size(), 30u);
   const Errors e = RunGraph(p);
