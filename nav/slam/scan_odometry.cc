@@ -98,12 +98,11 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   // Trusted odometry over a long step or turn (or no match inside its gate):
   // more starts around it, for basins the three guesses miss.
   const Pose2 o = guesses[0];
-  const bool long_step = TranslationDistance(o, Pose2::Identity()) >= options_.spread_min_step_m ||
-                         std::abs(o.theta) >= options_.spread_min_turn_rad;
+  const double step_m = TranslationDistance(o, Pose2::Identity());
+  const bool long_step = step_m >= options_.spread_min_step_m || std::abs(o.theta) >= options_.spread_min_turn_rad;
   if (trusted && options_.spread_guesses && (long_step || !best_in_gate)) {
     const double dtheta = options_.spread_rotation_rad + options_.spread_fraction * std::abs(o.theta);
-    const double dxy = options_.spread_translation_m +
-                       options_.spread_fraction * TranslationDistance(o, Pose2::Identity());
+    const double dxy = options_.spread_translation_m + options_.spread_fraction * step_m;
     guesses.push_back({o.x, o.y, NormalizeAngle(o.theta - dtheta)});
     guesses.push_back({o.x, o.y, NormalizeAngle(o.theta + dtheta)});
     guesses.push_back({o.x + dxy, o.y, o.theta});

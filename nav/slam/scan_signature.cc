@@ -30,10 +30,10 @@ ScanSignature MakeScanSignature(const PolarScan& scan, const ScanSignatureOption
     const int b = std::min(bins - 1, static_cast<int>((i + 0.5) * scan.angle_increment / o.bin_rad));
     in[b].push_back(scan.range[i]);
   }
+  // A bin needs a third of its beams (and at least one): one stray return is not a surface.
+  const double min_beams = std::max(1.0, o.bin_rad / scan.angle_increment / 3);
   for (int b = 0; b < bins; ++b) {
-    // A bin needs a third of its beams: one stray return is not a surface.
-    const double beams = o.bin_rad / scan.angle_increment;
-    if (in[b].empty() || in[b].size() < beams / 3) continue;
+    if (in[b].size() < min_beams) continue;
     auto mid = in[b].begin() + in[b].size() / 2;
     std::nth_element(in[b].begin(), mid, in[b].end());
     s.range[b] = *mid;
