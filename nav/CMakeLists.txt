@@ -5,3 +5,9 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Ceres REQUIRED)
 omnimerge_layer(NAME nav LIBS omnimerge::robot Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres)
+# The scan projection and matching hot loops compare floats inside branch-free
+# selects; without this flag GCC keeps those as branches (an FP compare might
+# trap) and does not vectorise them. It changes no result: nothing here reads
+# floating-point exception flags.
+set_source_files_properties(scan/polar_scan.cc scan/psm.cc PROPERTIES COMPILE_OPTIONS
+                            -fno-trapping-math)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -132,25 +133,11 @@ std::vector<Point2> PolarScan::Points() const {
   return p;
 }
 
-float FastAtan2(float y, float x) {
-  // atan on [0, 1] by a minimax polynomial in z^2 (max error ~1e-5 rad).
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
-  if (mx == 0) return 0;
-  const float z = mn / mx;
-  const float z2 = z * z;
-  float a = ((((-0.0117212f * z2 + 0.05265332f) * z2 - 0.11643287f) * z2 + 0.19354346f) * z2 -
-             0.33262347f) * z2 + 0.99997726f;
-  a *= z;
-  if (ay > ax) a = static_cast<float>(std::numbers::pi / 2) - a;
-  if (x < 0) a = static_cast<float>(std::numbers::pi) - a;
-  return y < 0 ? -a : a;
-}
-
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment) {
   const int n = dst.size();
-  out_range->assign(n, 0.0f);
+  constexpr float kNone = std::numeric_limits<float>::infinity();  // 0 on return
+  out_range->assign(n, kNone);
   if (out_segment) out_segment->assign(n, -1);
   const float c = static_cast<float>(std::cos(X_DS.theta));
   const float s = static_cast<float>(std::sin(X_DS.theta));
@@ -159,21 +146,30 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
   const float a0 = static_cast<float>(dst.angle_min);
   const float max_span = static_cast<float>(0.35 / dst.angle_increment);  // bins
   const float fn = static_cast<float>(n);
+  // Pass 1, branch-free over every src bin (so it vectorises): each point in
+  // dst's frame and its fractional dst bin u. Invalid bins are skipped below.
+  const int m = src.size();
+  std::vector<float> xs(m), ys(m), us(m);
+  const float wrap_add = dst.full_circle ? fn : 0.0f;
+  for (int i = 0; i < m; ++i) {
+    const float lx = src.range[i] * src.cos_b[i], ly = src.range[i] * src.sin_b[i];
+    const float x = c * lx - s * ly + tx, y = s * lx + c * ly + ty;
+    const float u = (FastAtan2(y, x) - a0) * inv_inc;
+    xs[i] = x;
+    ys[i] = y;
+    us[i] = u + (u < 0 ? wrap_add : (u >= fn ? -wrap_add : 0.0f));
+  }
+  // Pass 2: join consecutive points of a segment and sample the joining line
+  // at the dst bearings it spans.
   bool have_prev = false;
   float px = 0, py = 0, pu = 0;
   int32_t pseg = -1;
-  for (int i = 0; i < src.size(); ++i) {
+  for (int i = 0; i < m; ++i) {
     if (!src.Valid(i)) {
       have_prev = false;
       continue;
     }
-    const float lx = src.range[i] * src.cos_b[i], ly = src.range[i] * src.sin_b[i];
-    const float x = c * lx - s * ly + tx, y = s * lx + c * ly + ty;
-    float u = (FastAtan2(y, x) - a0) * inv_inc;
-    if (dst.full_circle) {
-      if (u < 0) u += fn;
-      if (u >= fn) u -= fn;
-    }
+    const float x = xs[i], y = ys[i], u = us[i];
     const int32_t seg = src.segment[i];
     if (have_prev && seg == pseg) {
       float du = u - pu;
@@ -194,12 +190,11 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
           } else if (j < 0 || j >= n) {
             continue;
           }
-          const float den = dst.cos_b[j] * dy - dst.sin_b[j] * dx;
-          if (den == 0) continue;
-          const float r = num / den;
-          if (!(r > 0)) continue;
+          // A line through the dst origin (den = 0) gives r = +-inf or NaN,
+          // which neither comparison lets in.
+          const float r = num / (dst.cos_b[j] * dy - dst.sin_b[j] * dx);
           float& o = (*out_range)[j];
-          if (o == 0 || r < o) {
+          if (r > 0 && r < o) {
             o = r;
             if (out_segment) (*out_segment)[j] = seg;
           }
@@ -212,6 +207,7 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
     pu = u;
     pseg = seg;
   }
+  for (float& o : *out_range) o = o == kNone ? 0.0f : o;
 }
 
 Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options) {

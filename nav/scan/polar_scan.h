@@ -12,7 +12,10 @@
 // segments, nearest surface kept), which is the same projection PSM uses.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include "robot/measurements.h"
@@ -77,7 +80,20 @@ Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment);
 
-// Fast atan2 (max error about 1e-5 rad), used in the projection hot loop.
-float FastAtan2(float y, float x);
+// Fast atan2 (max error about 1e-5 rad), used in the projection hot loop:
+// atan on [0, 1] by a minimax polynomial in z^2. Inline and select-only, so
+// that loops calling it vectorise.
+inline float FastAtan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
+  const float z = mn / std::max(mx, 1e-30f);
+  const float z2 = z * z;
+  float a = ((((-0.0117212f * z2 + 0.05265332f) * z2 - 0.11643287f) * z2 + 0.19354346f) * z2 -
+             0.33262347f) * z2 + 0.99997726f;
+  a *= z;
+  a = ay > ax ? static_cast<float>(std::numbers::pi / 2) - a : a;
+  a = x < 0 ? static_cast<float>(std::numbers::pi) - a : a;
+  return y < 0 ? -a : a;
+}
 
 }  // namespace omnimerge::nav

@@ -112,15 +112,14 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
   // slope r' of the reference surface (least-squares slope over +-4 bins of
   // the same segment): d r / d t = u - (r'/r) u_perp, d r / d rot = -r'.
   // Bins without a usable slope (segment ends, grazing beams) get none.
-  std::vector<int> ref_idx;
-  std::vector<float> ref_r, padded;
-  ref_idx.reserve(ref.valid);
-  ref_r.reserve(ref.valid);
+  // Reference ranges and a 1/0 validity mask, dense, for the vectorised
+  // correlation sums of the orientation search.
+  Eigen::ArrayXf ref_r(n), ref_mask(n);
   for (int j = 0; j < n; ++j) {
-    if (!ref.Valid(j)) continue;
-    ref_idx.push_back(j);
-    ref_r.push_back(ref.range[j]);
+    ref_r[j] = ref.Valid(j) ? ref.range[j] : 0.0f;
+    ref_mask[j] = ref.Valid(j) ? 1.0f : 0.0f;
   }
+  std::vector<float> padded;
   std::vector<Eigen::Vector3f> jac(n, Eigen::Vector3f::Zero());
   std::vector<uint8_t> has_jac(n, 0);
   for (int j = 0; j < n; ++j) {
@@ -162,8 +161,8 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
     if (iter % 2 == 0 && iter < o.joint_from_iteration) {
       // Orientation: correlation over bearing shifts k (proj rotated by +k
       // bins); the projected ranges are laid out padded by w on both sides
-      // (wrapped for 360-degree scans, a far sentinel otherwise) so the inner
-      // loop is branch-free over the compact list of valid reference bins.
+      // (wrapped for 360-degree scans, a far sentinel otherwise) so each sum
+      // is one branch-free, vectorised pass over the reference bins.
       const int w = iter == 0 ? w0 : std::max(3, std::min(w0, w0 >> (iter / 2)));
       const float cut = static_cast<float>(cutoff);
       padded.assign(n + 2 * w, 1e6f);
@@ -177,12 +176,8 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
       auto eval = [&](int k) {
         double& e = err[k + w];
         if (std::isfinite(e)) return e;
-        float acc = 0;
-        const float* pp = padded.data() + w - k;
-        for (size_t i = 0; i < ref_idx.size(); ++i) {
-          acc += std::min(std::abs(ref_r[i] - pp[ref_idx[i]]), cut);
-        }
-        e = acc;
+        const Eigen::Map<const Eigen::ArrayXf> pp(padded.data() + w - k, n);
+        e = (ref_mask * (ref_r - pp).abs().min(cut)).sum();
         return e;
       };
       // Coarse (every second shift) then fine around the best.
@@ -213,7 +208,9 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
       // zig-zag of alternating steps when rotation and translation couple.
       const bool joint = iter >= o.joint_from_iteration;
       const double c2 = 0.25 * cutoff * cutoff;
-      Eigen::Matrix3d a3 = Eigen::Matrix3d::Zero();
+      // Normal equations summed by hand (the six distinct terms of J^T W J):
+      // this loop runs over every bin in every iteration.
+      double s00 = 0, s01 = 0, s02 = 0, s11 = 0, s12 = 0, s22 = 0;
       Eigen::Vector3d b3 = Eigen::Vector3d::Zero();
       int used = 0;
       for (int j = 0; j < n; ++j) {
@@ -222,11 +219,18 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
         if (std::abs(dr) > cutoff) continue;
         const double w = c2 / (c2 + dr * dr);
         const Eigen::Vector3d J = jac[j].cast<double>();
-        a3.selfadjointView<Eigen::Lower>().rankUpdate(J, w);
-        b3 += (w * dr) * J;
+        const Eigen::Vector3d wJ = w * J;
+        s00 += wJ.x() * J.x();
+        s01 += wJ.x() * J.y();
+        s02 += wJ.x() * J.z();
+        s11 += wJ.y() * J.y();
+        s12 += wJ.y() * J.z();
+        s22 += wJ.z() * J.z();
+        b3 += dr * wJ;
         ++used;
       }
-      a3 = a3.selfadjointView<Eigen::Lower>();
+      Eigen::Matrix3d a3;
+      a3 << s00, s01, s02, s01, s11, s12, s02, s12, s22;
       if (!joint) {
         a3.row(2).setZero();
         a3.col(2).setZero();

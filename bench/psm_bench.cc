@@ -1,0 +1,73 @@
+// Google Benchmark of Polar Scan Matching on seeded simulated pairs (polygon
+// rooms, true offsets up to 0.5 m and 20 degrees, identity initial guess), the
+// same pairs as `omnimerge bench psm --json` (the figure recorded in
+// docs/BENCHMARKS.md); this one is for profiling the parts: one whole match,
+// and one projection of the current scan into the reference's polar grid.
+// Arg = 0 for the front URG-04LX alone (682 beams), 1 for front + rear
+// combined (1364 bins).
+#include <benchmark/benchmark.h>
+
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "nav/scan/psm.h"
+#include "nav/scan/testing/polygon_room.h"
+
+namespace omnimerge::nav {
+namespace {
+
+struct Pair {
+  PolarScan ref, cur;
+};
+
+std::vector<Pair> Pairs(bool combined) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> U(-1, 1);
+  std::vector<Pair> out;
+  for (int k = 0; k < 32; ++k) {
+    const testing::PolygonRoom room = testing::RandomRoom(rng);
+    const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
+    const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
+    const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * std::numbers::pi / 180 * U(rng)};
+    auto scan_at = [&](const Pose2& X_WB) {
+      const LaserScan f = testing::CastScan(room, X_WB, testing::UrgFront(), rng);
+      if (!combined) return PrepareScan(f).value();
+      const LaserScan r = testing::CastScan(room, X_WB, testing::UrgRear(), rng);
+      return CombineScans({&f, &r}).value();
+    };
+    out.push_back({scan_at(X_WR), scan_at(X_WR * X_RC)});
+  }
+  return out;
+}
+
+void BM_PsmMatch(benchmark::State& state) {
+  const std::vector<Pair> pairs = Pairs(state.range(0) != 0);
+  const PolarScanMatcher psm;
+  size_t k = 0;
+  int iterations = 0;
+  for (auto _ : state) {
+    const PsmMatch m = psm.Match(pairs[k].ref, pairs[k].cur);
+    iterations += m.iterations;
+    benchmark::DoNotOptimize(m);
+    k = (k + 1) % pairs.size();
+  }
+  state.counters["psm_iterations"] =
+      static_cast<double>(iterations) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PsmMatch)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+void BM_ProjectScan(benchmark::State& state) {
+  const std::vector<Pair> pairs = Pairs(state.range(0) != 0);
+  std::vector<float> range;
+  size_t k = 0;
+  for (auto _ : state) {
+    ProjectScan(pairs[k].cur, Pose2{0.1, -0.05, 0.1}, pairs[k].ref, &range, nullptr);
+    benchmark::DoNotOptimize(range.data());
+    k = (k + 1) % pairs.size();
+  }
+}
+BENCHMARK(BM_ProjectScan)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace omnimerge::nav
