@@ -65,6 +65,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"matches_gated", st.matches_gated},
               {"grid_searches", st.grid_searches},
               {"step_fallbacks", st.step_fallbacks},
+              {"step_bridges", st.step_bridges},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
   if (a.backend != "ekf") {
@@ -81,7 +82,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     run.poses = g.poses;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
-        {"step_edges", g.step_edges}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed},
+        {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed},
         {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},
         {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
         {"place_matches", g.place_matches}, {"place_loops", g.place_loops},

@@ -105,6 +105,7 @@ Prepared Prepare(const std::string& name, uint64_t seed) {
 
 struct Errors {
   RelationsError all, loops;
+  RelationsError ekf;  // the EKF's own poses, all relations
   PoseGraphResult graph;
 };
 
@@ -126,6 +127,11 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   Errors e;
   const std::optional<EkfSlam> slam = RunEkf(p);
   if (!slam) return e;
+  std::vector<TimedPose> ekf_poses;
+  for (const ScanNode& n : slam->nodes()) ekf_poses.push_back({n.stamp.seconds(), n.X_MB});
+  auto ekf = EvaluateRelations(ekf_poses, p.relations);
+  EXPECT_TRUE(ekf.ok());
+  if (ekf.ok()) e.ekf = *ekf;
   auto g = OptimizePoseGraph(*slam, graph_options);
   EXPECT_TRUE(g.ok()) << g.status().message();
   if (!g.ok()) return e;
@@ -133,9 +139,9 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   auto loops = EvaluateRelations(g->poses, p.loops);
   EXPECT_TRUE(all.ok() && loops.ok());
   if (!all.ok() || !loops.ok()) return e;
-  std::printf("graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d)\n", all->translational_error_mean,
-              all->translational_error_std, all->rotational_error_mean_deg, loops->translational_error_mean,
-              loops->relations);
+  std::printf("ekf: all %.4f m; graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d)\n",
+              e.ekf.translational_error_mean, all->translational_error_mean, all->translational_error_std,
+              all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations);
   e.all = *all;
   e.loops = *loops;
   e.graph = std::move(*g);
@@ -154,6 +160,10 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
   EXPECT_LT(e.loops.translational_error_mean, 0.05);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.loop_edges, 0);
+  // The EKF alone: 0.030-0.035 m over five noise draws since scan 4089 (it fits
+  // neither neighbour) is bridged; 0.070-0.078 m before, when its 0.15 rad
+  // turn stayed in the map (scan_odometry.h).
+  EXPECT_LT(e.ekf.translational_error_mean, 0.05);
 }
 
 TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {

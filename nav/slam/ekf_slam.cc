@@ -398,6 +398,7 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
       oc.diagonal().array() += 1e-6;
       const ScanStep st = steps_.Step(*last_scan_, scan, X_OB_last_node_.Between(X_OB_), oc);
       if (!st.matched) ++stats_.step_fallbacks;
+      if (st.bridged) ++stats_.step_bridges;
       PredictStep(st.X_PC, st.covariance);
     }
     last_scan_ = scan;

@@ -185,6 +185,7 @@ struct EkfSlamStats {
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
+  int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
   std::map<std::string, int64_t> match_failures;  // outcome name -> count
 };
 

@@ -167,6 +167,7 @@ struct PoseGraphResult {
   std::vector<TimedPose> poses;   // per node, X_MB
   int odometry_edges = 0;         // consecutive edges from wheel odometry (no match accepted)
   int step_edges = 0;             // consecutive edges from scan matching
+  int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h)
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   int loop_edges_removed = 0;     // dropped as outliers
   int observation_edges_removed = 0;  // robust observation edges dropped as outliers

@@ -26,6 +26,9 @@ Status ScanOdometryOptions::Validate() const {
                      spread_min_turn_rad)) {
     return InvalidArgument("scan odometry: spread of the guesses must be finite and >= 0");
   }
+  if (!(bridge_residual_m > 0) || !(bridge_ratio > 0 && bridge_ratio <= 1)) {
+    return InvalidArgument("scan odometry: bridge_residual must be > 0 and bridge_ratio in (0, 1]");
+  }
   return Status::Ok();
 }
 
@@ -45,7 +48,48 @@ ScanStep FromMatch(const PsmMatch& m) {
   return s;
 }
 
+// Covariance of (x, y, theta) of P^-1 * M for independent P and M (numeric
+// Jacobians).
+Eigen::Matrix3d BetweenCovariance(const Pose2& P, const Eigen::Matrix3d& cov_P, const Pose2& M,
+                                  const Eigen::Matrix3d& cov_M) {
+  const auto f = [](const Pose2& p, const Pose2& m) { return p.Inverse() * m; };
+  const Pose2 base = f(P, M);
+  Eigen::Matrix3d JP, JM;
+  const double eps = 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    Pose2 p = P, m = M;
+    (k == 0 ? p.x : k == 1 ? p.y : p.theta) += eps;
+    (k == 0 ? m.x : k == 1 ? m.y : m.theta) += eps;
+    const Pose2 a = f(p, M), b = f(P, m);
+    JP.col(k) << (a.x - base.x) / eps, (a.y - base.y) / eps, NormalizeAngle(a.theta - base.theta) / eps;
+    JM.col(k) << (b.x - base.x) / eps, (b.y - base.y) / eps, NormalizeAngle(b.theta - base.theta) / eps;
+  }
+  const Eigen::Matrix3d c = JP * cov_P * JP.transpose() + JM * cov_M * JM.transpose();
+  return 0.5 * (c + c.transpose());
+}
+
 }  // namespace
+
+std::optional<ScanStep> ScanStepMatcher::Bridge(const PolarScan& cur, const ScanStep& step,
+                                                const Pose2& odom, bool trusted) const {
+  const Pose2& P = *last_step_;  // the scan before ref -> ref
+  const Pose2 starts[] = {P * step.X_PC, P * P, last_odom_ * odom, Pose2::Identity()};
+  std::optional<ScanStep> best;
+  for (const Pose2& g : starts) {
+    std::optional<ScanStep> m = MatchFrom(*last_ref_, cur, g);
+    if (m && !m->corridor && (!best || m->residual_m < best->residual_m)) best = m;
+  }
+  if (!best || !(best->residual_m < options_.bridge_ratio * step.residual_m)) return std::nullopt;
+  // The gate applies to the match itself, against the odometry over both
+  // steps (the bridged step also undoes the previous step's error).
+  if (trusted && !WithinOdometryGate(last_odom_ * odom, best->X_PC)) return std::nullopt;
+  ScanStep b = *best;
+  b.X_PC = P.Inverse() * best->X_PC;
+  b.covariance = BetweenCovariance(P, last_step_cov_, best->X_PC, best->covariance);
+  b.bridged = true;
+  b.guess = step.guess;
+  return b;
+}
 
 std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const PolarScan& cur,
                                                    const Pose2& guess) const {
@@ -144,9 +188,22 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       }
     }
   }
+  // Bridge ref when it fits neither neighbour (this step and the previous one
+  // both fit poorly); only on a chain of consecutive calls.
+  const bool chained = last_ref_ && last_cur_ && last_cur_->range == ref.range && last_step_;
+  const double poor = options_.bridge_residual_m;
+  if (best && options_.bridge_outliers && chained && best->residual_m > poor &&
+      last_residual_m_ > poor) {
+    if (std::optional<ScanStep> b = Bridge(cur, *best, guesses[0], trusted)) best = b;
+  }
+  last_ref_ = ref;
+  last_cur_ = cur;
+  last_odom_ = guesses[0];
   if (best) {
     best->odometry_trusted = trusted;
     last_step_ = best->X_PC;
+    last_step_cov_ = best->covariance;
+    last_residual_m_ = best->residual_m;
     return *best;
   }
   last_step_.reset();

@@ -44,6 +44,24 @@
 // constant velocity said "no motion" for a 0.9 m step on Intel). (The trusted
 // odometry increment as the prior for every corridor step was tried: the MIT
 // EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
+// Bridging an outlier scan: when the winner's mean residual and the previous
+// step's both exceed `bridge_residual_m` (ref fits neither neighbour), cur is
+// also matched against the scan before ref, from the chained steps, two
+// previous steps, the chained odometry and no motion. When that match fits
+// clearly better (residual below `bridge_ratio` times the winner's; inside
+// the odometry gate of both steps when the odometry is trusted), the step
+// becomes (previous step)^-1 * (that match): the bad scan ref is then the only
+// pose misplaced, not every pose after it. Reason: FR079 scan 4089 fits
+// neither neighbour (mean residual 0.047 m both ways) while 4088 to 4090 fits
+// at 0.017 m; chained, the step 4089 -> 4090 turned the map by 0.15 rad, and
+// the EKF kept that turn (1.9 m off at the next revisit). Measured (EKF): FR079
+// 0.070-0.078 -> 0.030-0.035 m over five noise draws (one step bridged of
+// 4790), the 14,371-scan FR079 x 3 log 0.098 -> 0.039 m (3 bridged); nothing
+// bridged on MIT or Intel, 0-2 steps on ACES (0.1 mm); the pose graph's
+// figures move by 0.2 mm or less. A test on this step's residual alone (over
+// 0.02 m) bridged 12 Intel steps across big turns, where a pair two scans
+// apart fits a smaller common part better, and one draw's EKF went 0.056 ->
+// 0.115 m.
 // When no guess gives an accepted match, or none the odometry allows while
 // PSM from the odometry ended near it (refused for overlap, say), the step
 // is the odometry increment, `matched` false, with the
@@ -78,6 +96,9 @@ struct ScanOdometryOptions {
   double spread_fraction = 0.1;           // ... plus this fraction of the odometry turn / step
   double spread_min_step_m = 0.4;         // m, spread only steps this long ...
   double spread_min_turn_rad = 0.25;      // rad, ... or turns this large (or with no match in the gate)
+  bool bridge_outliers = true;            // match across a scan that fits badly, see above
+  double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
+  double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
 
   Status Validate() const;
   template <typename V>
@@ -98,6 +119,9 @@ struct ScanOdometryOptions {
     v("spread_fraction", spread_fraction, "fraction of the step");
     v("spread_min_step", spread_min_step_m, "m");
     v("spread_min_turn", spread_min_turn_rad, "rad");
+    v("bridge_outliers", bridge_outliers, "bool");
+    v("bridge_residual", bridge_residual_m, "m");
+    v("bridge_ratio", bridge_ratio, "fraction of the residual");
   }
 };
 
@@ -110,6 +134,7 @@ struct ScanStep {
   double residual_m = 0; // m, PSM's mean |range residual| of the winner
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
   double overlap = 0;    // PSM's matched fraction of the smaller scan's valid bins
+  bool bridged = false;  // matched against the scan before ref (ref fit badly), see above
 };
 
 // Holds the previous step (constant velocity) and whether the previous
@@ -133,8 +158,16 @@ class ScanStepMatcher {
 
   ScanOdometryOptions options_;
   PolarScanMatcher psm_;
+  // The outlier bridge; nullopt when this step does not apply.
+  std::optional<ScanStep> Bridge(const PolarScan& cur, const ScanStep& step, const Pose2& odom,
+                                 bool trusted) const;
+
   std::optional<Pose2> last_step_;  // the previous matched step; none after a fallback
+  Eigen::Matrix3d last_step_cov_ = Eigen::Matrix3d::Identity();  // its covariance
+  double last_residual_m_ = 0;      // m, its PSM mean residual
+  Pose2 last_odom_;                 // the previous odometry increment
   bool last_odometry_stale_ = false;
+  std::optional<PolarScan> last_ref_, last_cur_;  // the previous call's scans (for the bridge)
 };
 
 }  // namespace omnimerge::nav

@@ -81,6 +81,40 @@ TEST(ScanStepMatcher, StaleOdometryAndTheJumpAfterItAreNotTrusted) {
   EXPECT_TRUE(s3.odometry_trusted);
 }
 
+TEST(ScanStepMatcher, AScanThatFitsNeitherNeighbourIsBridged) {
+  // Scan b is corrupt (as FR079 scan 4089, which fits both neighbours at a
+  // mean residual of 0.047 m): 8 cm of range noise, and its rear laser read
+  // 0.25 rad turned. It fits neither a nor c (about 0.04 m) while a and c fit
+  // well. Chained, a -> b -> c carries b's error into c, unless c is matched
+  // across b.
+  std::mt19937 rng(3);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  const Pose2 X_WA{0, 0, 0}, X_WB{0.1, 0, 0.02}, X_WC{0.2, 0, 0.04};
+  testing::LaserModel front = testing::UrgFront(), rear = testing::UrgRear();
+  front.sigma = rear.sigma = 0.08;
+  const LaserScan bf = testing::CastScan(room, X_WB, front, rng);
+  const LaserScan br = testing::CastScan(room, X_WB * Pose2{0, 0, 0.25}, rear, rng);
+  const PolarScan a = CastCombinedScan(room, X_WA, rng), b = CombineScans({&bf, &br}).value(),
+                  c = CastCombinedScan(room, X_WC, rng);
+  const Pose2 odom{0.1, 0, 0.02};
+  for (const bool bridge : {true, false}) {
+    ScanOdometryOptions o;
+    o.bridge_outliers = bridge;
+    ScanStepMatcher steps(o);
+    const ScanStep s1 = steps.Step(a, b, odom, kOdomCov);
+    const ScanStep s2 = steps.Step(b, c, odom, kOdomCov);
+    const Pose2 X_AC = s1.X_PC * s2.X_PC, truth = X_WA.Between(X_WC);
+    ASSERT_TRUE(s1.matched && s2.matched);
+    EXPECT_EQ(s2.bridged, bridge);
+    if (bridge) {  // a to c matched directly: PSM's accuracy on clean scans
+      EXPECT_LT(TranslationDistance(X_AC, truth), 0.02);
+      EXPECT_LT(RotationDistance(X_AC, truth), 0.01);
+    } else {  // b's half-turn stays in the chain (measured 0.25 rad)
+      EXPECT_GT(RotationDistance(X_AC, truth), 0.1);
+    }
+  }
+}
+
 TEST(ScanOdometryOptions, RejectsBadGates) {
   ScanOdometryOptions o;
   o.odometry_gate_m = 0;
