@@ -82,7 +82,7 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
 
 // Fast atan2 (max error about 1e-5 rad), used in the projection hot loop:
 // atan on [0, 1] by a minimax polynomial in z^2. Inline and select-only, so
-// that loops calling it vectorise.
+// that loops calling it vectorise (given -fno-trapping-math: nav/CMakeLists.txt).
 inline float FastAtan2(float y, float x) {
   const float ax = std::abs(x), ay = std::abs(y);
   const float mx = std::max(ax, ay), mn = std::min(ax, ay);
