@@ -76,22 +76,11 @@ Status RunPsm(const PsmArgs& a) {
                         {"max_offset_m", 0.5}, {"max_offset_deg", 20}, {"range_noise_m", 0.01}};
   for (const bool combined : {false, true}) {
     std::mt19937 rng(a.seed);
-    std::uniform_real_distribution<double> U(-1, 1);
     const nav::PolarScanMatcher psm;
     std::vector<double> t_psm, t_icp;
     int ok = 0, within = 0, icp_within = 0, beams = 0;
     for (int k = 0; k < a.pairs; ++k) {
-      const nav::testing::PolygonRoom room = nav::testing::RandomRoom(rng);
-      const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
-      const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
-      const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * std::numbers::pi / 180 * U(rng)};
-      auto scan_at = [&](const Pose2& X_WB) {
-        const LaserScan f = nav::testing::CastScan(room, X_WB, nav::testing::UrgFront(), rng);
-        if (!combined) return nav::PrepareScan(f).value();
-        const LaserScan r = nav::testing::CastScan(room, X_WB, nav::testing::UrgRear(), rng);
-        return nav::CombineScans({&f, &r}).value();
-      };
-      const nav::PolarScan ref = scan_at(X_WR), cur = scan_at(X_WR * X_RC);
+      const auto [ref, cur, X_RC] = nav::testing::RandomScanPair(rng, combined);
       beams = ref.size();
       nav::PsmMatch m;
       auto t0 = Clock::now();

@@ -7,7 +7,6 @@
 // combined (1364 bins).
 #include <benchmark/benchmark.h>
 
-#include <numbers>
 #include <random>
 #include <vector>
 
@@ -17,32 +16,15 @@
 namespace omnimerge::nav {
 namespace {
 
-struct Pair {
-  PolarScan ref, cur;
-};
-
-std::vector<Pair> Pairs(bool combined) {
+std::vector<testing::ScanPair> Pairs(bool combined) {
   std::mt19937 rng(1);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<Pair> out;
-  for (int k = 0; k < 32; ++k) {
-    const testing::PolygonRoom room = testing::RandomRoom(rng);
-    const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
-    const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
-    const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * std::numbers::pi / 180 * U(rng)};
-    auto scan_at = [&](const Pose2& X_WB) {
-      const LaserScan f = testing::CastScan(room, X_WB, testing::UrgFront(), rng);
-      if (!combined) return PrepareScan(f).value();
-      const LaserScan r = testing::CastScan(room, X_WB, testing::UrgRear(), rng);
-      return CombineScans({&f, &r}).value();
-    };
-    out.push_back({scan_at(X_WR), scan_at(X_WR * X_RC)});
-  }
+  std::vector<testing::ScanPair> out;
+  for (int k = 0; k < 32; ++k) out.push_back(testing::RandomScanPair(rng, combined));
   return out;
 }
 
 void BM_PsmMatch(benchmark::State& state) {
-  const std::vector<Pair> pairs = Pairs(state.range(0) != 0);
+  const std::vector<testing::ScanPair> pairs = Pairs(state.range(0) != 0);
   const PolarScanMatcher psm;
   size_t k = 0;
   int iterations = 0;
@@ -58,7 +40,7 @@ void BM_PsmMatch(benchmark::State& state) {
 BENCHMARK(BM_PsmMatch)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_ProjectScan(benchmark::State& state) {
-  const std::vector<Pair> pairs = Pairs(state.range(0) != 0);
+  const std::vector<testing::ScanPair> pairs = Pairs(state.range(0) != 0);
   std::vector<float> range;
   size_t k = 0;
   for (auto _ : state) {

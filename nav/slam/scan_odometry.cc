@@ -48,24 +48,17 @@ ScanStep FromMatch(const PsmMatch& m) {
   return s;
 }
 
-// Covariance of (x, y, theta) of P^-1 * M for independent P and M (numeric
-// Jacobians).
+// Covariance of (x, y, theta) of X = P^-1 * M for independent P and M:
+// X.t = R_P^T (M.t - P.t), X.theta = M.theta - P.theta.
 Eigen::Matrix3d BetweenCovariance(const Pose2& P, const Eigen::Matrix3d& cov_P, const Pose2& M,
                                   const Eigen::Matrix3d& cov_M) {
-  const auto f = [](const Pose2& p, const Pose2& m) { return p.Inverse() * m; };
-  const Pose2 base = f(P, M);
+  const double c = std::cos(P.theta), s = std::sin(P.theta);
+  const double dx = M.x - P.x, dy = M.y - P.y;
   Eigen::Matrix3d JP, JM;
-  const double eps = 1e-6;
-  for (int k = 0; k < 3; ++k) {
-    Pose2 p = P, m = M;
-    (k == 0 ? p.x : k == 1 ? p.y : p.theta) += eps;
-    (k == 0 ? m.x : k == 1 ? m.y : m.theta) += eps;
-    const Pose2 a = f(p, M), b = f(P, m);
-    JP.col(k) << (a.x - base.x) / eps, (a.y - base.y) / eps, NormalizeAngle(a.theta - base.theta) / eps;
-    JM.col(k) << (b.x - base.x) / eps, (b.y - base.y) / eps, NormalizeAngle(b.theta - base.theta) / eps;
-  }
-  const Eigen::Matrix3d c = JP * cov_P * JP.transpose() + JM * cov_M * JM.transpose();
-  return 0.5 * (c + c.transpose());
+  JM << c, s, 0, -s, c, 0, 0, 0, 1;
+  JP << -c, -s, -s * dx + c * dy, s, -c, -c * dx - s * dy, 0, 0, -1;
+  const Eigen::Matrix3d cov = JP * cov_P * JP.transpose() + JM * cov_M * JM.transpose();
+  return 0.5 * (cov + cov.transpose());
 }
 
 }  // namespace

@@ -128,4 +128,30 @@ inline PolarScan CastCombinedScan(const PolygonRoom& room, const Pose2& X_WB, st
   return CombineScans({&f, &r}).value();
 }
 
+// One pair of the PSM benchmark (`omnimerge bench psm`, bench/psm_bench.cc):
+// a random room, a reference pose, and the current pose up to 0.5 m and 20
+// degrees from it; scans of the front URG alone (682 beams) or of both
+// combined (1364 bins). Draws from `rng` in a fixed order, so a seed gives the
+// same pairs everywhere.
+struct ScanPair {
+  PolarScan ref, cur;
+  Pose2 X_RC;  // true pose of cur's base in ref's base
+};
+inline ScanPair RandomScanPair(std::mt19937& rng, bool combined) {
+  std::uniform_real_distribution<double> U(-1, 1);
+  const PolygonRoom room = RandomRoom(rng);
+  const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
+  const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
+  const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * std::numbers::pi / 180 * U(rng)};
+  auto scan_at = [&](const Pose2& X_WB) {
+    const LaserScan f = CastScan(room, X_WB, UrgFront(), rng);
+    if (!combined) return PrepareScan(f).value();
+    const LaserScan r = CastScan(room, X_WB, UrgRear(), rng);
+    return CombineScans({&f, &r}).value();
+  };
+  PolarScan ref = scan_at(X_WR);
+  PolarScan cur = scan_at(X_WR * X_RC);
+  return {std::move(ref), std::move(cur), X_RC};
+}
+
 }  // namespace omnimerge::nav::testing
