@@ -53,7 +53,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   OM_RETURN_IF_ERROR(ReplayAll(*robot, *run.slam));
   const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
-  for (const nav::ScanNode& n : run.slam->nodes()) run.poses.push_back({n.stamp.seconds(), n.X_MB});
+  run.poses = run.slam->MapTrajectory();
   const nav::EkfSlamStats& st = run.slam->stats();
   run.info = {{"backend", a.backend},
               {"scans", st.scans},

@@ -127,9 +127,7 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   Errors e;
   const std::optional<EkfSlam> slam = RunEkf(p);
   if (!slam) return e;
-  std::vector<TimedPose> ekf_poses;
-  for (const ScanNode& n : slam->nodes()) ekf_poses.push_back({n.stamp.seconds(), n.X_MB});
-  auto ekf = EvaluateRelations(ekf_poses, p.relations);
+  auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
   if (ekf.ok()) e.ekf = *ekf;
   auto g = OptimizePoseGraph(*slam, graph_options);

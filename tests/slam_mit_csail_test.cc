@@ -59,9 +59,7 @@ TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   auto robot = app::OpenRecordedRun(kLog);
   ASSERT_TRUE(robot.ok()) << robot.status().message();
   ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
-  std::vector<TimedPose> ekf;
-  for (const ScanNode& n : slam->nodes()) ekf.push_back({n.stamp.seconds(), n.X_MB});
-  const Split e = Evaluate(ekf, *rel);
+  const Split e = Evaluate(slam->MapTrajectory(), *rel);
   Print("ekf", e);
   EXPECT_EQ(e.all.relations, static_cast<int>(rel->size()));
   EXPECT_EQ(e.all.skipped, 0);

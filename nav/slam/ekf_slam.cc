@@ -422,6 +422,7 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
                           turn_since_update_ >= options_.update_min_rotation_rad;
   double nearest_matched = std::numeric_limits<double>::infinity();
   double nearest_turn = 0;
+  int anchor = nodes_.empty() ? -1 : nodes_.back().anchor;
   if (update_now && landmarks() > 0) {
     // References the robot may be within matching range of, given the
     // covariance (header); nearest in sigmas first, the newest always first.
@@ -463,6 +464,7 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
         const double dist = std::hypot(rel.x, rel.y);
         if (dist < nearest_matched) {
           nearest_matched = dist;
+          anchor = i;
           nearest_turn = std::abs(rel.theta);
         }
       }
@@ -488,9 +490,11 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
     ref.stamp = stamp;
     ref.node = node;
     ref.scan = scan;
-    AppendLandmark(Pose2::Identity(), Eigen::Matrix3d::Identity() * 1e-10, std::move(ref));
+    anchor = AppendLandmark(Pose2::Identity(), Eigen::Matrix3d::Identity() * 1e-10, std::move(ref));
   }
   ScanNode sn;
+  sn.anchor = anchor;
+  if (anchor >= 0) sn.X_RB = landmark_pose(anchor).Between(robot_pose());
   sn.stamp = stamp;
   sn.X_MB = robot_pose();
   sn.X_OB = X_OB_;
@@ -499,6 +503,15 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   nodes_.push_back(std::move(sn));
   X_OB_last_node_ = X_OB_;
   odom_cov_since_node_.setZero();
+}
+
+std::vector<TimedPose> EkfSlam::MapTrajectory() const {
+  std::vector<TimedPose> out;
+  out.reserve(nodes_.size());
+  for (const ScanNode& n : nodes_) {
+    out.push_back({n.stamp.seconds(), n.anchor < 0 ? n.X_MB : landmark_pose(n.anchor) * n.X_RB});
+  }
+  return out;
 }
 
 void EkfSlam::AddScan(std::string_view id, const LaserScan& scan) {

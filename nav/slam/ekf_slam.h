@@ -68,6 +68,7 @@
 
 #include "nav/scan/psm.h"
 #include "nav/slam/scan_odometry.h"
+#include "nav/slam/trajectory.h"
 #include "robot/sensor_sink.h"
 
 namespace omnimerge::nav {
@@ -161,6 +162,9 @@ struct ReferenceScan {
 struct ScanNode {
   Time stamp;
   Pose2 X_MB;          // m, rad; filtered base pose after this scan's updates
+  int anchor = -1;     // reference this scan was matched against nearest (or created; else the previous
+                       // node's), -1 before the first
+  Pose2 X_RB;          // m, rad; base in that reference's frame, as filtered after this scan's updates
   Pose2 X_OB;          // odometry pose at the scan (integrated from wheel distances)
   Eigen::Matrix3d odom_cov = Eigen::Matrix3d::Zero();  // of (x, y, theta) of the step from the previous node, in its frame
   std::optional<PolarScan> scan;  // only with keep_scans
@@ -216,6 +220,11 @@ class EkfSlam : public SensorSink {
   void AddLoopClosureCandidate(int reference, std::optional<double> heading_rad = std::nullopt);
 
   Pose2 robot_pose() const;                    // X_MB
+  // Every node's pose in the final map: its anchor reference's current
+  // estimate times the node's filtered pose in that reference (X_MR * X_RB).
+  // Loop closures after a node corrected the references; this carries the
+  // correction to the trajectory, which the filtered X_MB does not have.
+  std::vector<TimedPose> MapTrajectory() const;
   Eigen::Matrix3d robot_covariance() const;    // of (theta, x, y), state order
   Pose2 landmark_pose(int i) const;            // X_MR_i
   int landmarks() const { return static_cast<int>(refs_.size()); }

@@ -146,6 +146,48 @@ void CheckLoop(bool combined) {
 TEST(EkfSlam, TwoLapsAroundABlockWithOneLaser) { CheckLoop(false); }
 TEST(EkfSlam, TwoLapsAroundABlockWithFrontAndRearCombined) { CheckLoop(true); }
 
+// Mean translational error of node-to-node relations (Kümmerle et al. 2009)
+// over pairs 1, 20 and 100 scans apart and each first-lap scan with its
+// second-lap twin, every 3rd scan.
+template <typename PoseOf>
+double RelationsError(const Drive& d, const PoseOf& pose_of) {
+  const size_t n = d.truth.size();
+  double sum = 0;
+  int count = 0;
+  for (size_t k = 0; k < n; k += 3) {
+    for (size_t dk : {size_t{1}, size_t{20}, size_t{100}, n / 2}) {
+      if (k + dk >= n) continue;
+      sum += TranslationDistance(pose_of(k).Between(pose_of(k + dk)), d.truth[k].Between(d.truth[k + dk]));
+      ++count;
+    }
+  }
+  return sum / count;
+}
+
+// The filtered pose of a scan knows only what came before it; the references
+// it was matched against are corrected by every later update (the second lap
+// re-observes them). MapTrajectory() carries those corrections back. Wheel
+// noise 10x the default model's variance (the filter is told so), so that the
+// first lap drifts by decimetres; four seeds (measured 0.149 against 0.239 m
+// summed, better on each).
+TEST(EkfSlam, MapTrajectoryCarriesLaterCorrectionsBackToEarlierScans) {
+  double filtered = 0, mapped = 0;
+  for (uint32_t seed : {1u, 2u, 3u, 4u}) {
+    EkfSlamOptions o = TestOptions(false);
+    o.odometry.left_var_per_m *= 10;
+    o.odometry.right_var_per_m *= 10;
+    o.odometry.base_var_per_m *= 10;
+    auto slam = EkfSlam::Create(o);
+    ASSERT_TRUE(slam.ok());
+    const Drive d = RunLoop(*slam, LoopRoom(), 2, seed, false);
+    const std::vector<TimedPose> map = slam->MapTrajectory();
+    ASSERT_EQ(map.size(), d.truth.size());
+    filtered += RelationsError(d, [&](size_t k) { return slam->nodes()[k].X_MB; });
+    mapped += RelationsError(d, [&](size_t k) { return map[k].pose; });
+  }
+  EXPECT_LT(mapped, 0.85 * filtered) << "filtered " << filtered << " m, map " << mapped << " m";
+}
+
 TEST(EkfSlam, PredictionFollowsTheWheelModel) {
   auto slam = EkfSlam::Create(TestOptions(false));
   ASSERT_TRUE(slam.ok());
