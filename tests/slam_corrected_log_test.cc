@@ -158,9 +158,10 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
   EXPECT_LT(e.loops.translational_error_mean, 0.05);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.loop_edges, 0);
-  // The EKF alone: 0.030-0.035 m over five noise draws since scan 4089 (it fits
-  // neither neighbour) is bridged; 0.070-0.078 m before, when its 0.15 rad
-  // turn stayed in the map (scan_odometry.h).
+  // The EKF alone (poses in the final map): 0.029 m over five noise draws,
+  // 0.030-0.035 m as filtered poses, since scan 4089 (it fits neither
+  // neighbour) is bridged; 0.070-0.078 m before, when its 0.15 rad turn stayed
+  // in the map (scan_odometry.h).
   EXPECT_LT(e.ekf.translational_error_mean, 0.05);
 }
 
