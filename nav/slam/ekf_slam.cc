@@ -264,13 +264,23 @@ bool EkfSlam::Update(int ref, const Pose2& z, const Eigen::Matrix3d& R, double g
   if (!dxs.allFinite() || !K.allFinite()) return false;
   x_.head(n) += dxs;
   x_(0) = NormalizeAngle(x_(0));
-  // Joseph form P - K M^T - M K^T + K S K^T, lower triangle mirrored.
-  for (int j = 0; j < n; ++j) {
-    const Eigen::Vector3d kj = K.row(j).transpose(), mj = M.row(j).transpose();
-    for (int i = j; i < n; ++i) {
-      const double v = P_(i, j) - K.row(i).dot(mj) - M.row(i).dot(kj) + KS.row(i).dot(kj);
-      P_(i, j) = v;
-      P_(j, i) = v;
+  // Joseph form P - K M^T - M K^T + K S K^T = P - A W^T with A = [K M KS],
+  // W = [M K -K] (n x 9): one triangular rank-9 product on the lower
+  // triangle (Eigen's blocked kernel), then mirrored tile by tile. Memory-
+  // bound; element by element with mirrored writes it was 3x slower (bench ekf).
+  Eigen::MatrixXd A(n, 9), W(n, 9);
+  A << K, M, KS;
+  W << M, K, -K;
+  auto Pn = P_.topLeftCorner(n, n);
+  Pn.triangularView<Eigen::Lower>() -= A * W.transpose();
+  constexpr int kTile = 64;
+  for (int j0 = 0; j0 < n; j0 += kTile) {
+    const int j1 = std::min(n, j0 + kTile);
+    for (int i0 = j0; i0 < n; i0 += kTile) {
+      const int i1 = std::min(n, i0 + kTile);
+      for (int i = i0; i < i1; ++i) {
+        for (int j = j0; j < std::min(j1, i); ++j) P_(j, i) = P_(i, j);
+      }
     }
   }
   for (int i = 0; i < n; ++i) {

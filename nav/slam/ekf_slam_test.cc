@@ -251,6 +251,47 @@ TEST(EkfSlam, UpdateAndAppendFollowEquations2And15To17) {
   EXPECT_TRUE(slam->state().allFinite());
 }
 
+// The update's O(n^2) Joseph form (a triangular rank-9 product, mirrored in
+// 64-wide tiles) against the textbook one with a dense H, on a state of 70
+// references (n = 213: several tiles, a partial one at the edge).
+TEST(EkfSlam, UpdateEqualsTheTextbookJosephFormOnALargeState) {
+  auto slam = EkfSlam::Create(TestOptions(false));
+  ASSERT_TRUE(slam.ok());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int i = 0; i < 70; ++i) {
+    for (int k = 0; k < 5; ++k) slam->Predict(0.05 + 0.01 * U(rng), 0.05 + 0.01 * U(rng));
+    const Eigen::Matrix3d R = Eigen::Vector3d(0.01, 0.02, 0.003).asDiagonal();
+    slam->AppendLandmark(Pose2{2 * U(rng), 2 * U(rng), U(rng)}, R, ReferenceScan{});
+  }
+  const int r = 17, n = slam->state_size();
+  ASSERT_EQ(n, 213);
+  const Eigen::VectorXd x = slam->state();
+  const Eigen::MatrixXd P = slam->covariance();
+  const Pose2 z = slam->landmark_pose(r).Between(slam->robot_pose()).Inverse() * Pose2{0.05, -0.03, 0.02};
+  const Eigen::Matrix3d R = Eigen::Vector3d(0.004, 0.003, 0.001).asDiagonal();
+  // Eq. (2): h = pose of reference r in the robot frame; H its Jacobian.
+  const int k = 3 + 3 * r;
+  const double th = x(0), c = std::cos(th), s = std::sin(th), dx = x(k) - x(1), dy = x(k + 1) - x(2);
+  const Eigen::Vector3d h(dx * c + dy * s, -dx * s + dy * c, x(k + 2) - th);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, n);
+  H.block<3, 3>(0, 0) << -dx * s + dy * c, -c, -s, -dx * c - dy * s, s, -c, -1, 0, 0;
+  H.block<3, 3>(0, k) << c, s, 0, -s, c, 0, 0, 0, 1;
+  const Eigen::Vector3d nu(z.x - h(0), z.y - h(1), NormalizeAngle(z.theta - h(2)));
+  const Eigen::Matrix3d S = H * P * H.transpose() + R;
+  const Eigen::MatrixXd K = P * H.transpose() * S.inverse();
+  const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(n, n) - K * H;
+  const Eigen::MatrixXd P1 = IKH * P * IKH.transpose() + K * R * K.transpose();
+  const Eigen::VectorXd x1 = x + K * nu;
+  ASSERT_TRUE(slam->Update(r, z, R, 1e9));
+  const Eigen::MatrixXd P2 = slam->covariance();
+  EXPECT_LT((P2 - P1).cwiseAbs().maxCoeff(), 1e-12 * P.cwiseAbs().maxCoeff() * n);
+  EXPECT_EQ((P2 - P2.transpose()).cwiseAbs().maxCoeff(), 0);
+  Eigen::VectorXd dxs = slam->state() - x1;
+  for (int i = 0; i < n; i += 3) dxs(i == 0 ? 0 : i + 2) = NormalizeAngle(dxs(i == 0 ? 0 : i + 2));
+  EXPECT_LT(dxs.cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(EkfSlam, CallerSuppliedLoopClosureIsValidatedByPsm) {
   const PolygonRoom room = LoopRoom();
   auto slam = EkfSlam::Create(TestOptions(true));
