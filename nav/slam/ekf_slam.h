@@ -220,11 +220,6 @@ class EkfSlam : public SensorSink {
   void AddLoopClosureCandidate(int reference, std::optional<double> heading_rad = std::nullopt);
 
   Pose2 robot_pose() const;                    // X_MB
-  // Every node's pose in the final map: its anchor reference's current
-  // estimate times the node's filtered pose in that reference (X_MR * X_RB).
-  // Loop closures after a node corrected the references; this carries the
-  // correction to the trajectory, which the filtered X_MB does not have.
-  std::vector<TimedPose> MapTrajectory() const;
   Eigen::Matrix3d robot_covariance() const;    // of (theta, x, y), state order
   Pose2 landmark_pose(int i) const;            // X_MR_i
   int landmarks() const { return static_cast<int>(refs_.size()); }
@@ -233,6 +228,11 @@ class EkfSlam : public SensorSink {
   Eigen::VectorXd state() const { return x_.head(n_); }
   const std::vector<ReferenceScan>& references() const { return refs_; }
   const std::vector<ScanNode>& nodes() const { return nodes_; }
+  // Every node's pose in the final map: its anchor reference's current
+  // estimate times the node's filtered pose in that reference (X_MR * X_RB).
+  // Loop closures after a node corrected the references; this carries the
+  // correction to the trajectory, which the filtered X_MB does not have.
+  std::vector<TimedPose> MapTrajectory() const;
   const std::vector<ScanObservation>& observations() const { return observations_; }
   const std::vector<LoopClosureAttempt>& loop_closures() const { return loops_; }
   const EkfSlamStats& stats() const { return stats_; }

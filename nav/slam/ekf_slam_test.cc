@@ -288,7 +288,8 @@ TEST(EkfSlam, UpdateEqualsTheTextbookJosephFormOnALargeState) {
   EXPECT_LT((P2 - P1).cwiseAbs().maxCoeff(), 1e-12 * P.cwiseAbs().maxCoeff() * n);
   EXPECT_EQ((P2 - P2.transpose()).cwiseAbs().maxCoeff(), 0);
   Eigen::VectorXd dxs = slam->state() - x1;
-  for (int i = 0; i < n; i += 3) dxs(i == 0 ? 0 : i + 2) = NormalizeAngle(dxs(i == 0 ? 0 : i + 2));
+  dxs(0) = NormalizeAngle(dxs(0));                                      // theta_v
+  for (int j = 5; j < n; j += 3) dxs(j) = NormalizeAngle(dxs(j));       // phi_L
   EXPECT_LT(dxs.cwiseAbs().maxCoeff(), 1e-9);
 }
 
