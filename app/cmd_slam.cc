@@ -91,17 +91,15 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   return run;
 }
 
-// Map picture: every reference scan's points at its pose (interpolated from
-// the trajectory for the graph back end), the trajectory in red.
+// Map picture: every reference scan's points at the trajectory's pose of the
+// scan it was taken at, the trajectory in red.
 Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   std::vector<Point2> pts;
-  const auto& nodes = run.slam->nodes();
   for (const nav::ReferenceScan& r : run.slam->references()) {
     if (r.node < 0 || r.node >= static_cast<int>(run.poses.size())) continue;
     const Pose2 X_MS = run.poses[r.node].pose * r.scan.X_BS;
     for (const Point2& p : r.scan.Points()) pts.push_back(X_MS * p);
   }
-  (void)nodes;
   double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
   auto grow = [&](const Point2& p) {
     x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
