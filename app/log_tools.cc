@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -46,14 +49,23 @@ Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path) {
     OM_ASSIGN_OR_RETURN(std::unique_ptr<ReplaySource> src, ReplaySource::Open(path));
     return std::unique_ptr<Robot>(std::move(src));
   }
-  // CARMEN: convert to a temporary omnimerge log next to the system temp dir.
-  const std::string tmp =
-      (std::filesystem::temp_directory_path() /
-       ("omnimerge-" + std::filesystem::path(path).filename().string() + ".omlog"))
-          .string();
-  OM_RETURN_IF_ERROR(ImportCarmen(path, tmp).status());
-  OM_ASSIGN_OR_RETURN(std::unique_ptr<ReplaySource> src, ReplaySource::Open(tmp));
-  return std::unique_ptr<Robot>(std::move(src));
+  // CARMEN: convert to an omnimerge log in the system temp dir, under a name
+  // of this call's own (runs at the same time on one log, or on two logs of
+  // the same name, must not share it: they did, and one failed or replayed the
+  // other's file), removed once open (the reader keeps it open).
+  static std::atomic<int64_t> conversions{0};
+  const std::string tmp = (std::filesystem::temp_directory_path() /
+                           ("omnimerge-" + std::to_string(::getpid()) + "-" + std::to_string(conversions++) +
+                            "-" + std::filesystem::path(path).filename().string() + ".omlog"))
+                              .string();
+  const Result<int64_t> imported = ImportCarmen(path, tmp);
+  Result<std::unique_ptr<ReplaySource>> src =
+      imported.ok() ? ReplaySource::Open(tmp) : Result<std::unique_ptr<ReplaySource>>(imported.status());
+  std::error_code ec;
+  std::filesystem::remove(tmp, ec);
+  std::filesystem::remove(tmp + ".partial", ec);
+  if (!src.ok()) return src.status();
+  return std::unique_ptr<Robot>(std::move(*src));
 }
 
 Status ReplayAll(Robot& robot, SensorSink& sink) {
