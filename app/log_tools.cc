@@ -58,9 +58,10 @@ Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path) {
                            ("omnimerge-" + std::to_string(::getpid()) + "-" + std::to_string(conversions++) +
                             "-" + std::filesystem::path(path).filename().string() + ".omlog"))
                               .string();
-  const Result<int64_t> imported = ImportCarmen(path, tmp);
-  Result<std::unique_ptr<ReplaySource>> src =
-      imported.ok() ? ReplaySource::Open(tmp) : Result<std::unique_ptr<ReplaySource>>(imported.status());
+  Result<std::unique_ptr<ReplaySource>> src = [&]() -> Result<std::unique_ptr<ReplaySource>> {
+    OM_RETURN_IF_ERROR(ImportCarmen(path, tmp).status());
+    return ReplaySource::Open(tmp);
+  }();
   std::error_code ec;
   std::filesystem::remove(tmp, ec);
   std::filesystem::remove(tmp + ".partial", ec);

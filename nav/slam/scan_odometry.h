@@ -155,13 +155,12 @@ class ScanStepMatcher {
 
  private:
   bool WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const;
-
-  ScanOdometryOptions options_;
-  PolarScanMatcher psm_;
   // The outlier bridge; nullopt when this step does not apply.
   std::optional<ScanStep> Bridge(const PolarScan& cur, const ScanStep& step, const Pose2& odom,
                                  bool trusted) const;
 
+  ScanOdometryOptions options_;
+  PolarScanMatcher psm_;
   std::optional<Pose2> last_step_;  // the previous matched step; none after a fallback
   Eigen::Matrix3d last_step_cov_ = Eigen::Matrix3d::Identity();  // its covariance
   double last_residual_m_ = 0;      // m, its PSM mean residual
