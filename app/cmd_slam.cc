@@ -47,6 +47,10 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   nav::EkfSlamOptions o = nav::LaserLogSlamOptions();
   o.prep.max_range_m = a.max_range_m;
   o.keep_scans = a.backend != "ekf";
+  // The pose graph runs its own place search, which checks a match against
+  // the nodes on both sides; the EKF's closures as observation edges made the
+  // graph no better (ACES draw 3: 0.043 -> 0.048 m, docs/slam.md).
+  o.place_search = a.backend == "ekf";
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
   SlamRun run;
   run.slam = std::make_unique<nav::EkfSlam>(std::move(slam));
@@ -68,6 +72,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"grid_searches", st.grid_searches},
               {"step_fallbacks", st.step_fallbacks},
               {"step_bridges", st.step_bridges},
+              {"place_closures", st.place_closures},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
   if (a.backend != "ekf") {

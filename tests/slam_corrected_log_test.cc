@@ -109,10 +109,12 @@ struct Errors {
   PoseGraphResult graph;
 };
 
-// The EKF over the prepared log, keeping the scans (the pose graph needs them).
-std::optional<EkfSlam> RunEkf(const Prepared& p) {
+// The EKF over the prepared log, keeping the scans (the pose graph needs them);
+// its own place search as `omnimerge slam` runs it: only without the graph.
+std::optional<EkfSlam> RunEkf(const Prepared& p, bool place_search) {
   EkfSlamOptions o = LaserLogSlamOptions();
   o.keep_scans = true;
+  o.place_search = place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
   auto robot = app::OpenRecordedRun(p.log);
@@ -125,7 +127,7 @@ std::optional<EkfSlam> RunEkf(const Prepared& p) {
 // EKF, then the pose graph, on the prepared log; the relation errors.
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   Errors e;
-  const std::optional<EkfSlam> slam = RunEkf(p);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*place_search=*/false);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
@@ -202,6 +204,37 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   }
 }
 
+TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {
+  // The EKF alone: the first revisit comes after 170 m, metres off, and its
+  // covariance claims centimetres (re-observations along the way are fused as
+  // independent), so its own gated search never tries the start. The laser
+  // place search (ekf_slam.h) proposes it, later references confirm it, and
+  // the trusted iterated update closes it.
+  for (uint64_t seed : {1, 2, 4}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed);
+    double loops[2] = {0, 0};  // m, loop relations' mean error without / with the place search
+    for (int with = 0; with < 2; ++with) {
+      const std::optional<EkfSlam> slam = RunEkf(p, with == 1);
+      ASSERT_TRUE(slam);
+      auto e = EvaluateRelations(slam->MapTrajectory(), p.loops);
+      ASSERT_TRUE(e.ok());
+      loops[with] = e->translational_error_mean;
+      if (with == 1) {
+        EXPECT_GE(slam->stats().place_closures, 1);
+      }
+    }
+    std::printf("EKF loops: %.3f m without the place search, %.3f m with\n", loops[0], loops[1]);
+    // Measured: 8.8 / 9.9 / 4.0 m open, 0.44 / 0.53 / 0.21 m closed. What is
+    // left is the EKF spreading the correction by its own (overconfident)
+    // correlations, not the match (centimetres): under a metre, and a small
+    // fraction of the open error.
+    EXPECT_GT(loops[0], 2.0) << "the premise: the EKF alone leaves this loop open";
+    EXPECT_LT(loops[1], 1.0);
+    EXPECT_LT(loops[1], 0.15 * loops[0]);
+  }
+}
+
 TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   // ACES steps are a metre and up to 40 degrees: some have a basin none of
   // odometry, constant velocity and no motion lands in. Six more starts around
@@ -210,7 +243,7 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   // odometry. Measured on draws 1-4: 38 -> 37, 34 -> 31, 40 -> 32, 36 -> 32
   // wrong of 439; summed heading error 0.94-1.24 -> 0.52-0.74 rad.
   const Prepared p = Prepare("aces", 2);
-  const std::optional<EkfSlam> slam = RunEkf(p);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*place_search=*/false);
   ASSERT_TRUE(slam);
   const auto& nodes = slam->nodes();
   ASSERT_GT(nodes.size(), 400u);

@@ -93,6 +93,10 @@ Status EkfSlamOptions::Validate() const {
   if (!(gate_chi2 > 0) || !(loop_gate_chi2 > 0)) return InvalidArgument("slam: gates must be > 0");
   if (!(pair_max_dt_s > 0)) return InvalidArgument("slam: pair_max_dt must be > 0");
   if (active_max_references < 0) return InvalidArgument("slam: active_max_references must be >= 0");
+  OM_RETURN_IF_ERROR(place.Validate());
+  if (place_checks < 1 || place_min_hits < 1 || place_margin < 0 || place_iterations < 1) {
+    return InvalidArgument("slam: place_checks, place_min_hits and place_iterations must be >= 1, place_margin >= 0");
+  }
   return Status::Ok();
 }
 
@@ -112,6 +116,7 @@ EkfSlamOptions LaserLogSlamOptions() {
   // docs/BENCHMARKS.md the EKF took 250 s without, 28 / 19 / 12 / 15 s with
   // 10 / 20 / 40 / 80 references active.
   o.active_max_references = 40;
+  o.place_search = true;
   return o;
 }
 
@@ -396,34 +401,67 @@ void EkfSlam::TrackOdometry(double dl, double dr) {
   X_OB_ = X_OB_ * step;
 }
 
-bool EkfSlam::Update(int ref, const Pose2& z, const Eigen::Matrix3d& R, double gate) {
-  if (ref < 0 || ref >= landmarks() || !z.IsFinite() || !FiniteSymmetricPsd3(R)) return false;
+bool EkfSlam::Update(int ref, const Pose2& z, const Eigen::Matrix3d& R, double gate, int iterations,
+                     bool trust_measurement) {
+  if (ref < 0 || ref >= landmarks() || !z.IsFinite() || !FiniteSymmetricPsd3(R) || iterations < 1) return false;
   if (compressed()) Activate(ref);  // its mean in x_ is current from here on
   const int k = 3 + 3 * ref;
-  const double th = x_(0), c = std::cos(th), s = std::sin(th);
-  const double dx = x_(k) - x_(1), dy = x_(k + 1) - x_(2);
-  const Eigen::Vector3d h(dx * c + dy * s, -dx * s + dy * c, x_(k + 2) - th);
-  // H = [Hv (theta, x, y) | HL (x_L, y_L, phi_L)].
-  Eigen::Matrix3d Hv, HL;
-  Hv << -dx * s + dy * c, -c, -s,  //
-      -dx * c - dy * s, s, -c,      //
-      -1, 0, 0;
-  HL << c, s, 0,  //
-      -s, c, 0,   //
-      0, 0, 1;
-  Eigen::Vector3d nu(z.x - h(0), z.y - h(1), NormalizeAngle(z.theta - h(2)));
   // With compressed updates on P_AA (header), the reference at offset p there.
   const bool comp = compressed();
   const int p = comp ? 3 * active_.slot[ref] : k;
   Eigen::Ref<Eigen::MatrixXd> P = WorkingCovariance();
-  // M = P H^T, from six columns of P.
-  const Eigen::MatrixXd M = P.leftCols<3>() * Hv.transpose() + P.middleCols<3>(p) * HL.transpose();
-  Eigen::Matrix3d S = Hv * M.topRows<3>() + HL * M.middleRows<3>(p) + R;
-  S = 0.5 * (S + S.transpose()).eval();
-  Eigen::LLT<Eigen::Matrix3d> llt(S);
-  if (llt.info() != Eigen::Success) return false;
-  const double d2 = nu.dot(llt.solve(nu));
-  if (!std::isfinite(d2) || d2 > gate) return false;
+  // Linearisation point (robot, reference): the prior, then each iterate.
+  Eigen::Matrix<double, 6, 1> x0, xi;
+  x0 << x_.head<3>(), x_.segment<3>(k);
+  xi = x0;
+  Eigen::MatrixXd M;
+  Eigen::Matrix3d S, Hv, HL;  // H = [Hv (theta, x, y) | HL (x_L, y_L, phi_L)]
+  Eigen::Vector3d nu;
+  Eigen::LLT<Eigen::Matrix3d> llt;
+  Eigen::Matrix3d Rw = R;
+  for (int it = 0; it < iterations; ++it) {
+    const double th = xi(0), c = std::cos(th), s = std::sin(th);
+    const double dx = xi(3) - xi(1), dy = xi(4) - xi(2);
+    const Eigen::Vector3d h(dx * c + dy * s, -dx * s + dy * c, xi(5) - th);
+    Hv << -dx * s + dy * c, -c, -s,  //
+        -dx * c - dy * s, s, -c,      //
+        -1, 0, 0;
+    HL << c, s, 0,  //
+        -s, c, 0,   //
+        0, 0, 1;
+    // Iterated EKF: nu = z - h(xi) - H (x0 - xi); the plain EKF at it = 0.
+    Eigen::Matrix<double, 6, 1> back = x0 - xi;
+    back(0) = NormalizeAngle(back(0));
+    back(5) = NormalizeAngle(back(5));
+    nu = Eigen::Vector3d(z.x - h(0), z.y - h(1), NormalizeAngle(z.theta - h(2))) -
+         Hv * back.head<3>() - HL * back.tail<3>();
+    // M = P H^T, from six columns of P.
+    M = P.leftCols<3>() * Hv.transpose() + P.middleCols<3>(p) * HL.transpose();
+    S = Hv * M.topRows<3>() + HL * M.middleRows<3>(p) + Rw;
+    S = 0.5 * (S + S.transpose()).eval();
+    llt.compute(S);
+    if (llt.info() != Eigen::Success) return false;
+    if (it == 0) {
+      const double d2 = nu.dot(llt.solve(nu));
+      if (!std::isfinite(d2) || d2 > gate) return false;
+      if (trust_measurement && d2 > options_.gate_chi2) {
+        // The prior disagrees beyond its own confidence (header): the
+        // measurement's covariance shrinks so that the update satisfies it.
+        Rw = R * (options_.gate_chi2 / d2);
+        S += Rw - R;
+        llt.compute(S);
+        if (llt.info() != Eigen::Success) return false;
+      }
+    }
+    if (it + 1 == iterations) break;
+    Eigen::Matrix<double, 6, 3> M6;
+    M6 << M.topRows<3>(), M.middleRows<3>(p);
+    const Eigen::Matrix<double, 6, 1> next = x0 + M6 * llt.solve(nu);
+    if (!next.allFinite()) return false;
+    const bool converged = (next - xi).head<5>().norm() < 1e-6 && std::abs(NormalizeAngle(next(5) - xi(5))) < 1e-6;
+    xi = next;
+    if (converged) iterations = it + 2;  // one more pass relinearises at the converged point
+  }
   const Eigen::MatrixXd K = llt.solve(M.transpose()).transpose();  // rows of P x 3
   const Eigen::VectorXd dxs = K * nu;
   if (!dxs.allFinite() || !K.allFinite()) return false;
@@ -486,7 +524,7 @@ void EkfSlam::AddLoopClosureCandidate(int reference, std::optional<double> headi
 }
 
 bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
-                         std::string* why) {
+                         std::string* why, int iterations, bool trust_measurement) {
   ++stats_.matches_tried;
   const PsmMatch m = psm_.Match(refs_[r].scan, scan, guess_RB);
   if (!m.ok()) {
@@ -498,7 +536,7 @@ bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, do
   const Pose2 z = m.X_RC.Inverse();
   const Eigen::Matrix3d J = InverseJacobian(m.X_RC);
   const Eigen::Matrix3d R = J * m.covariance * J.transpose();
-  if (!Update(r, z, R, gate)) {
+  if (!Update(r, z, R, gate, iterations, trust_measurement)) {
     ++stats_.matches_gated;
     if (why) *why = "innovation failed the chi-square gate";
     return false;
@@ -581,6 +619,7 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
 void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   ++stats_.scans;
   const int node = static_cast<int>(nodes_.size());
+  path_m_ += TranslationDistance(X_OB_last_node_, X_OB_);
   if (options_.scan_prediction) {
     if (last_scan_) {
       Eigen::Matrix3d oc = odom_cov_since_node_;
@@ -685,7 +724,9 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
     ref.stamp = stamp;
     ref.node = node;
     ref.scan = scan;
+    ref.path_m = path_m_;
     anchor = AppendLandmark(Pose2::Identity(), Eigen::Matrix3d::Identity() * 1e-10, std::move(ref));
+    if (options_.place_search) SearchPlaces(anchor, scan);
   }
   ScanNode sn;
   sn.anchor = anchor;
@@ -698,6 +739,83 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   nodes_.push_back(std::move(sn));
   X_OB_last_node_ = X_OB_;
   odom_cov_since_node_.setZero();
+}
+
+void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
+  const EkfSlamOptions& o = options_;
+  while (signatures_.size() < refs_.size()) {
+    signatures_.push_back(MakeScanSignature(refs_[signatures_.size()].scan, o.place.signature));
+  }
+  const Pose2 X_MB = robot_pose();
+  // The pending hypotheses first: PSM of this scan against the old reference
+  // nearest where each alternative puts the robot; a hit when it lands there.
+  std::optional<std::pair<int, Pose2>> accept;  // reference, X_RB
+  for (PlaceHypothesis& h : places_pending_) {
+    ++h.checks;
+    std::vector<std::optional<std::pair<int, Pose2>>> landed(h.X_jq.size());
+    for (size_t a = 0; a < h.X_jq.size(); ++a) {
+      const Pose2 X_MB_pred = landmark_pose(h.j) * h.X_jq[a] * landmark_pose(h.q).Between(X_MB);
+      int k = -1;
+      double nearest = o.reobserve_radius_m;
+      for (int c = std::max(0, h.j - kPlaceNeighbours); c <= std::min(q - 1, h.j + kPlaceNeighbours); ++c) {
+        const double d = TranslationDistance(landmark_pose(c), X_MB_pred);
+        if (d < nearest) nearest = d, k = c;
+      }
+      if (k < 0) continue;
+      const Pose2 predicted = landmark_pose(k).Between(X_MB_pred);
+      const std::optional<ScanStep> m = steps_.MatchFrom(refs_[k].scan, scan, predicted);
+      if (m && m->overlap >= o.grid_min_overlap && PlacesAgree(m->X_PC, predicted, 0, o.place)) {
+        ++h.hits[a];
+        landed[a] = {k, m->X_PC};
+      }
+    }
+    const size_t best = std::max_element(h.hits.begin(), h.hits.end()) - h.hits.begin();
+    int second = 0;
+    for (size_t a = 0; a < h.hits.size(); ++a) {
+      if (a != best) second = std::max(second, h.hits[a]);
+    }
+    const int margin = h.X_jq.size() > 1 ? o.place_margin : 0;
+    if (!accept && landed[best] && h.hits[best] >= o.place_min_hits && h.hits[best] >= second + margin) {
+      accept = landed[best];
+    }
+  }
+  if (accept) {
+    // The state moves: what is still pending was predicted from the old one.
+    places_pending_.clear();
+    LoopClosureAttempt a{accept->first, static_cast<int>(nodes_.size()), false, ""};
+    a.accepted = TryObserve(accept->first, scan, accept->second, o.loop_gate_chi2, &a.why, o.place_iterations,
+                            /*trust_measurement=*/true);
+    loops_.push_back(a);
+    ++stats_.place_closures;
+    return;
+  }
+  std::erase_if(places_pending_, [&](const PlaceHypothesis& h) { return h.checks >= o.place_checks; });
+
+  // New hypotheses from this reference's signature.
+  const double path_q = refs_[q].path_m;
+  std::vector<std::tuple<double, int, double>> cand;  // (signature distance, reference, heading)
+  for (int j = 0; j < q; ++j) {
+    if (path_q - refs_[j].path_m < o.place.min_path_m) continue;  // NaN (appended): a candidate
+    const SignatureMatch m = CompareSignatures(signatures_[j], signatures_[q], o.place.signature);
+    cand.emplace_back(m.distance_m, j, m.theta_rad);
+  }
+  for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(cand), o.place)) {
+    const std::optional<ScanPlaceMatch> m =
+        MatchPlace(steps_, refs_[j].scan, scan, theta, o.grid_step_m, o.grid_min_overlap, o.place);
+    if (!m) continue;
+    // The robot is at reference q: X_jq is the robot in j's frame.
+    const double path = std::isfinite(refs_[j].path_m) ? path_q - refs_[j].path_m : 0;
+    if (std::isfinite(refs_[j].path_m) &&
+        !WithinPlaceCorrection(landmark_pose(j) * m->match.X_PC, X_MB, path, 1.0, o.place)) {
+      continue;
+    }
+    PlaceHypothesis h{q, j, {m->match.X_PC}, {0}, 0};
+    for (const ScanStep& r : m->rivals) {
+      h.X_jq.push_back(r.X_PC);
+      h.hits.push_back(0);
+    }
+    places_pending_.push_back(std::move(h));
+  }
 }
 
 std::vector<TimedPose> EkfSlam::MapTrajectory() const {

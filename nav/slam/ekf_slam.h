@@ -77,12 +77,48 @@
 // the gate; Psi only shrinks P_LL). Test: the compressed and the full filter
 // agree to 1e-9 over random predictions, updates and new references.
 //
+// Place search (`place_search`, on in LaserLogSlamOptions for the EKF alone):
+// seed 000's loop closure (place recognition proposes, PSM validates, the EKF
+// updates) with a laser place signature in place of the omnidirectional
+// image, for recorded logs that have no camera. Each new reference q (the
+// robot is at it) is compared with the older references at least
+// `place.min_path_m` of path back (nav/slam/place_match.h); the best
+// candidates are matched by PSM "by first transforming the coordinate frame
+// of the current reference scan to the matching reference scan" with the
+// signature's heading (Section V of seed 000, read as: the start is the
+// candidate's own pose turned by that heading, not the state's relative pose,
+// which is metres off when a loop is found this way), and a match implying a
+// correction beyond 1 m + 10 % of the path is refused. A match is a
+// hypothesis, with its rivals (other poses PSM fits about as well: a
+// corridor's aliases), not an update: at each of the next `place_checks`
+// references every alternative predicts where the robot is, and PSM of the
+// scan against the old reference nearest that (one of the 10 either side of
+// the matched one) from the prediction must land there (`place.agree_m`,
+// `place.agree_rad`). An alternative with `place_min_hits` such hits and
+// `place_margin` more than any rival (none needed without rivals) is
+// accepted: its latest landed match is the observation. One lone match is
+// how aliases look; the neighbours of a true one agree (the pose graph's
+// disambiguation, pose_graph.h, run forwards since the filter cannot wait
+// for later scans).
+// The accepted observation is an iterated EKF update (`place_iterations`)
+// with the measurement trusted: after a long loop the filter's covariance is
+// far too small (re-observations of nearby references are fused as
+// independent; ACES after 170 m: position sigma 8 cm, error 12 m, d2 = 5e4),
+// so a plain update stops part way (1.9 m and 0.14 rad short there). When
+// d2 exceeds `gate_chi2`, R is scaled by gate_chi2 / d2 for this update, which
+// for the mean is the same as inflating the prior by d2 / gate_chi2 (the
+// correction is spread by the prior's correlations) while the covariance
+// keeps its scale. Off in the library default (the online mapper's image
+// place recognition proposes its loops) and under the pose graph, which runs
+// its own place search.
+//
 // EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
 // and hardware. Scans of the configured lasers are combined into one
 // 360-degree scan when two are configured and both arrive.
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -90,6 +126,7 @@
 #include <vector>
 
 #include "nav/scan/psm.h"
+#include "nav/slam/place_match.h"
 #include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
 #include "robot/sensor_sink.h"
@@ -141,6 +178,12 @@ struct EkfSlamOptions {
   bool keep_scans = false;             // keep every processed scan (for the pose-graph back end)
   int active_max_references = 0;       // references; compressed updates with at most this many active
                                        // (see above; 0 = every update on the whole covariance)
+  bool place_search = false;           // laser place signatures propose loop closures (see above)
+  PlaceSearchOptions place;            // candidates, the match and its checks (nav/slam/place_match.h)
+  int place_checks = 4;                // later references a place hypothesis is checked at ...
+  int place_min_hits = 2;              // ... at least this many must land where it predicts ...
+  int place_margin = 2;                // ... and this many more than for any rival
+  int place_iterations = 10;           // iterated-EKF passes of a place closure (1 = plain EKF)
 
   Status Validate() const;
   template <typename V>
@@ -167,6 +210,12 @@ struct EkfSlamOptions {
     v("loop_gate_chi2", loop_gate_chi2, "chi-square");
     v("keep_scans", keep_scans, "bool");
     v("active_max_references", active_max_references, "references");
+    v("place_search", place_search, "bool");
+    v("place", place, "place search");
+    v("place_checks", place_checks, "references");
+    v("place_min_hits", place_min_hits, "references");
+    v("place_margin", place_margin, "references");
+    v("place_iterations", place_iterations, "passes");
   }
 };
 
@@ -183,6 +232,7 @@ struct ReferenceScan {
   Time stamp;
   int node = -1;       // processed-scan index it was taken at (-1 when appended)
   PolarScan scan;      // polar origin in the reference base frame
+  double path_m = std::numeric_limits<double>::quiet_NaN();  // m travelled when taken (NaN: appended)
 };
 
 // One processed scan: the trajectory and, for the graph back end, the evidence.
@@ -217,6 +267,7 @@ struct EkfSlamStats {
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
+  int64_t place_closures = 0;      // place-search hypotheses confirmed and tried (place_search)
   std::map<std::string, int64_t> match_failures;  // outcome name -> count
 };
 
@@ -238,8 +289,14 @@ class EkfSlam : public SensorSink {
   void ProcessScan(Time stamp, const PolarScan& scan);
   // Eq. (2) update with a measured pose z_BR of reference i in the robot
   // frame and its covariance R. Returns false (filter unchanged) when the
-  // innovation fails the gate or the numbers are not finite.
-  bool Update(int reference, const Pose2& z_BR, const Eigen::Matrix3d& R, double gate_chi2);
+  // innovation fails the gate or the numbers are not finite. `iterations` > 1:
+  // the iterated EKF (relinearised at each iterate until it converges or
+  // the count is spent), for loop closures whose correction is large.
+  // `trust_measurement`: when the innovation's squared Mahalanobis distance d2
+  // exceeds gate_chi2 in EkfSlamOptions, R is scaled by gate_chi2 / d2 (see
+  // the place search above).
+  bool Update(int reference, const Pose2& z_BR, const Eigen::Matrix3d& R, double gate_chi2,
+              int iterations = 1, bool trust_measurement = false);
   // Eqs. (14)-(17): appends a reference pose measured as z_BR (pose of the new
   // reference in the robot frame) with covariance R; returns its index.
   int AppendLandmark(const Pose2& z_BR, const Eigen::Matrix3d& R, ReferenceScan scan);
@@ -273,7 +330,7 @@ class EkfSlam : public SensorSink {
   explicit EkfSlam(const EkfSlamOptions& options);
   void Reserve(int n);
   bool TryObserve(int reference, const PolarScan& scan, const Pose2& guess_RB, double gate,
-                  std::string* why);
+                  std::string* why, int iterations = 1, bool trust_measurement = false);
   // TryObserve from a grid of starts around the guess (the predicted
   // position's covariance S_xy in the reference frame).
   bool TryObserveGrid(int reference, const PolarScan& scan, const Pose2& guess_RB,
@@ -282,6 +339,9 @@ class EkfSlam : public SensorSink {
   // frame); `upper_bound`: for a passive reference, a bound of the covariance.
   void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy,
                        bool upper_bound = false) const;
+  // Place search (header): candidates for the new reference q (the robot is
+  // at it), validated, and the supported one observed.
+  void SearchPlaces(int q, const PolarScan& scan);
   void TrackOdometry(double left_m, double right_m);  // X_OB_ and the step covariance only
   // The covariance prediction and updates work on: P_AA with compressed
   // updates, else the live block of P_ (plus `extra` states being appended).
@@ -320,6 +380,16 @@ class EkfSlam : public SensorSink {
   std::vector<ScanObservation> observations_;
   std::vector<LoopClosureAttempt> loops_;
   std::vector<std::pair<int, std::optional<double>>> pending_loops_;
+  std::vector<ScanSignature> signatures_;  // place search: per reference, made when first needed
+  struct PlaceHypothesis {
+    int q, j;                 // new reference when proposed, older reference matched
+    std::vector<Pose2> X_jq;  // q's base in j's base: the match, then its rivals
+    std::vector<int> hits;    // per alternative, later references that landed where it predicts
+    int checks = 0;           // later references tried
+  };
+  std::vector<PlaceHypothesis> places_pending_;
+  static constexpr int kPlaceNeighbours = 10;  // references either side of j a hypothesis is checked against
+  double path_m_ = 0;  // m travelled (odometry)
   EkfSlamStats stats_;
   // Odometry bookkeeping.
   Pose2 X_OB_;

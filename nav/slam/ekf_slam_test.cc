@@ -251,6 +251,56 @@ TEST(EkfSlam, UpdateAndAppendFollowEquations2And15To17) {
   EXPECT_TRUE(slam->state().allFinite());
 }
 
+// A loop closure the covariance says is impossible: 20 m round a circle with
+// a 2 % wheel bias and wheel noise 1000x too small, so the estimate ends
+// metres from the start while its covariance claims centimetres. The trusted
+// iterated update (place closures) must put the robot where the match says;
+// the plain update stops part way (the prior outweighs the measurement
+// nowhere near as much as it should, and its heading is linearised at the
+// wrong angle).
+TEST(EkfSlam, TrustedIteratedUpdateMeetsALoopClosureThePriorDenies) {
+  EkfSlamOptions o = TestOptions(false);
+  o.odometry.left_var_per_m = o.odometry.right_var_per_m = 1e-7;
+  o.odometry.base_var_per_m = 4e-8;
+  const auto make = [&] {
+    auto slam = EkfSlam::Create(o);
+    EXPECT_TRUE(slam.ok());
+    slam->AppendLandmark(Pose2::Identity(), Eigen::Matrix3d::Identity() * 1e-6, ReferenceScan{});
+    const double b = o.odometry.wheel_base_m, r = 20 / (2 * std::numbers::pi), n = 400;
+    const double dth = 2 * std::numbers::pi / n, d = r * dth;
+    for (int k = 0; k < n; ++k) slam->Predict(d - dth * b / 2, 1.02 * (d + dth * b / 2));
+    return std::move(*slam);
+  };
+  // The truth: back at the start, 0.2 m to the side, turned 0.05 rad.
+  const Pose2 X_RB_true{0.0, 0.2, 0.05};
+  const Pose2 z = X_RB_true.Inverse();  // the reference in the robot frame
+  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  EkfSlam plain = make(), trusted = make();
+  const double open = TranslationDistance(plain.landmark_pose(0).Between(plain.robot_pose()), X_RB_true);
+  ASSERT_GT(open, 2.0) << "the premise: the loop ends metres off";
+  ASSERT_LT(plain.robot_covariance().diagonal().head<1>().norm(), 0.01) << "... with a heading it is sure of";
+  ASSERT_TRUE(plain.Update(0, z, R, 1e9));
+  ASSERT_TRUE(trusted.Update(0, z, R, 1e9, 10, /*trust_measurement=*/true));
+  const double plain_left = TranslationDistance(plain.landmark_pose(0).Between(plain.robot_pose()), X_RB_true);
+  const Pose2 X_RB = trusted.landmark_pose(0).Between(trusted.robot_pose());
+  // R shrinks by gate / d2 (d2 in the thousands): the posterior meets z to
+  // well inside R's own 1 cm and 3 mrad.
+  EXPECT_LT(TranslationDistance(X_RB, X_RB_true), 0.01) << "open " << open << " m";
+  EXPECT_LT(RotationDistance(X_RB, X_RB_true), 0.003);
+  EXPECT_GT(plain_left, 0.1) << "the plain update already met it: the test shows nothing";
+  EXPECT_TRUE(trusted.state().allFinite());
+  EXPECT_TRUE(Eigen::LLT<Eigen::MatrixXd>(trusted.covariance()).info() == Eigen::Success);
+  // A measurement the prior agrees with (d2 under the gate): trust changes
+  // nothing, and the iterated update is the plain one to second order.
+  EkfSlam a = make(), b = make(), c = make();
+  const Pose2 agreeing = a.landmark_pose(0).Between(a.robot_pose()).Inverse() * Pose2{0.002, -0.001, 0.0005};
+  ASSERT_TRUE(a.Update(0, agreeing, R, 16.27));
+  ASSERT_TRUE(b.Update(0, agreeing, R, 16.27, 1, /*trust_measurement=*/true));
+  ASSERT_TRUE(c.Update(0, agreeing, R, 16.27, 10));
+  EXPECT_EQ((a.state() - b.state()).cwiseAbs().maxCoeff(), 0);
+  EXPECT_LT((a.state() - c.state()).cwiseAbs().maxCoeff(), 1e-6);
+}
+
 // The update's O(n^2) Joseph form (a triangular rank-9 product, mirrored in
 // 64-wide tiles) against the textbook one with a dense H, on a state of 70
 // references (n = 213: several tiles, a partial one at the edge).

@@ -55,7 +55,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   for (int i = 0; i < n; ++i) {
     if (!in.scans[i] || (!kf.empty() && path[i] - path[kf.back()] < o.place_spacing_m)) continue;
     kf.push_back(i);
-    sig.push_back(MakeScanSignature(*in.scans[i], o.signature));
+    sig.push_back(MakeScanSignature(*in.scans[i], o.place.signature));
   }
   struct Match {
     int j, i;
@@ -70,50 +70,25 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
     const Pose2 predicted = pose(j2).Between(pose(j)) * X_ji * pose(i).Between(pose(i2));
     if (TranslationDistance(predicted, Pose2::Identity()) > 2.0) return false;
     const std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j2], *in.scans[i2], predicted);
-    return m && m->overlap >= o.grid_min_overlap && TranslationDistance(m->X_PC, predicted) <= o.place_agree_m &&
-           RotationDistance(m->X_PC, predicted) <= o.place_agree_rad;
+    return m && m->overlap >= o.grid_min_overlap && PlacesAgree(m->X_PC, predicted, 0, o.place);
   };
   std::vector<Match> found;
+  const PlaceSearchOptions& po = o.place;
   for (size_t q = 0; q < kf.size(); ++q) {
     const int i = kf[q];
     std::vector<std::tuple<double, int, double>> cand;  // (signature distance, node, heading)
     for (size_t c = 0; c < q; ++c) {
       const int j = kf[c];
-      if (i - j < o.min_node_gap || path[i] - path[j] < o.place_min_path_m) continue;
-      const SignatureMatch m = CompareSignatures(sig[c], sig[q], o.signature);
-      if (m.distance_m <= o.place_max_distance_m) cand.emplace_back(m.distance_m, j, m.theta_rad);
+      if (i - j < o.min_node_gap || path[i] - path[j] < po.min_path_m) continue;
+      const SignatureMatch m = CompareSignatures(sig[c], sig[q], po.signature);
+      cand.emplace_back(m.distance_m, j, m.theta_rad);
     }
-    const size_t take = std::min<size_t>(cand.size(), o.place_candidates);
-    std::partial_sort(cand.begin(), cand.begin() + take, cand.end());
-    for (size_t t = 0; t < take; ++t) {
-      const auto [distance, j, theta] = cand[t];
-      // Same place, heading from the signature: X_BjBi = X_BS * (0, 0, theta) * X_BS^-1.
-      const Pose2& X_BS = in.scans[i]->X_BS;
-      const Pose2 guess = X_BS * Pose2{0, 0, theta} * X_BS.Inverse();
-      std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j], *in.scans[i], guess);
-      if (m && m->overlap < o.grid_min_overlap) m.reset();
-      for (int g = 0; g < 8 && !m && o.grid_step_m > 0; ++g) {
-        const double a = g * M_PI / 4;
-        const Pose2 start{guess.x + o.grid_step_m * std::cos(a), guess.y + o.grid_step_m * std::sin(a),
-                          guess.theta};
-        m = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
-        if (m && m->overlap < o.grid_min_overlap) m.reset();
-      }
-      if (!m) continue;
-      // Unique: PSM started a metre off in any direction must not find
-      // another pose that fits as well (a corridor's alias along it does).
-      std::vector<ScanStep> rivals;
-      for (int g = 0; g < 4 && o.place_ambiguity_m > 0; ++g) {
-        const double a = g * M_PI / 2;
-        const Pose2 start{m->X_PC.x + o.place_ambiguity_m * std::cos(a),
-                          m->X_PC.y + o.place_ambiguity_m * std::sin(a), m->X_PC.theta};
-        std::optional<ScanStep> other = matcher.MatchFrom(*in.scans[j], *in.scans[i], start);
-        if (other && other->overlap >= o.grid_min_overlap &&
-            TranslationDistance(other->X_PC, m->X_PC) > 0.5 * o.place_ambiguity_m &&
-            other->residual_m <= o.place_ambiguity_residual_ratio * m->residual_m) {
-          rivals.push_back(std::move(*other));
-        }
-      }
+    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(cand), po)) {
+      std::optional<ScanPlaceMatch> pm =
+          MatchPlace(matcher, *in.scans[j], *in.scans[i], theta, o.grid_step_m, o.grid_min_overlap, po);
+      if (!pm) continue;
+      std::optional<ScanStep> m = std::move(pm->match);
+      std::vector<ScanStep>& rivals = pm->rivals;
       // An alias for one scan pair may not be one for its neighbours: the
       // match (or a rival) that the neighbours confirm clearly best is kept.
       bool ambiguous = !rivals.empty();
@@ -131,7 +106,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
         const size_t best = std::max_element(hits.begin(), hits.end()) - hits.begin();
         int second = 0;
         for (size_t r = 0; r < hits.size(); ++r) {
-          if (r != best && TranslationDistance(rivals[r].X_PC, rivals[best].X_PC) > 0.5 * o.place_ambiguity_m) {
+          if (r != best && TranslationDistance(rivals[r].X_PC, rivals[best].X_PC) > 0.5 * po.ambiguity_m) {
             second = std::max(second, hits[r]);
           }
         }
@@ -140,12 +115,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       }
       if (ambiguous) continue;
       const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
-      const double travelled = path[i] - path[j];
-      if (TranslationDistance(implied, pose(i)) > o.loop_radius_m + o.place_radius_per_m * travelled ||
-          RotationDistance(implied, pose(i)) >
-              std::min(o.place_max_rotation_rad, 0.2 + o.place_rotation_per_m * travelled)) {
-        continue;
-      }
+      if (!WithinPlaceCorrection(implied, pose(i), path[i] - path[j], o.loop_radius_m, po)) continue;
       ++res->place_matches;
       found.push_back({j, i, m->X_PC, m->covariance});
     }
@@ -171,8 +141,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       const Pose2 chain = pose(A.i).Between(pose(B.i));
       const Pose2 loops = A.X_ji.Inverse() * pose(A.j).Between(pose(B.j)) * B.X_ji;
       const double span = std::abs(path[A.i] - path[B.i]) + std::abs(path[A.j] - path[B.j]);
-      supported = TranslationDistance(chain, loops) <= o.place_agree_m + 0.02 * span &&
-                  RotationDistance(chain, loops) <= o.place_agree_rad;
+      supported = PlacesAgree(chain, loops, 0.02 * span, o.place);
     }
     if (supported || predicted_support(found[a])) {
       const Match& A = found[a];
@@ -197,12 +166,9 @@ Status PoseGraphOptions::Validate() const {
       max_iterations < 1) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
   }
-  OM_RETURN_IF_ERROR(signature.Validate());
-  if (!(place_spacing_m > 0) || !(place_min_path_m >= 0) || !(place_max_distance_m > 0) ||
-      place_candidates < 0 || !(place_radius_per_m >= 0) || !(place_support_path_m > 0) ||
-      !(place_agree_m > 0) || !(place_agree_rad > 0) || !(place_rotation_per_m >= 0) ||
-      !(place_max_rotation_rad > 0) || !(place_ambiguity_m >= 0) || !(place_ambiguity_residual_ratio >= 1)) {
-    return InvalidArgument("pose graph: place-search spacings, distances and agreements must be > 0");
+  OM_RETURN_IF_ERROR(place.Validate());
+  if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
+    return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
   }
   if (place_disambiguation_nodes < 0 || place_disambiguation_min_hits < 1 || place_disambiguation_margin < 1) {
     return InvalidArgument("pose graph: place disambiguation needs nodes >= 0, min hits >= 1, margin >= 1");
@@ -283,7 +249,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
   };
-  if (o.place_search && o.place_candidates > 0) {
+  if (o.place_search && o.place.candidates > 0) {
     for (const auto& e : PlaceLoops(in, path, pose, matcher, o, &res)) {
       auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
       if (add(e, w)) {

@@ -30,15 +30,15 @@
 // beyond any radius PSM can search. Keyframes every `place_spacing_m` of path
 // get a laser place signature (nav/slam/scan_signature.h); each is compared
 // with every older keyframe (at least `min_node_gap` nodes and
-// `place_min_path_m` of path back), the `place_candidates` most similar below
-// `place_max_distance_m` are matched by PSM from the signature's heading (and
+// `place.min_path_m` of path back), the `place.candidates` most similar below
+// `place.max_distance_m` are matched by PSM from the signature's heading (and
 // from a `grid_step_m` grid of 8 starts around it when that fails; overlap at
 // least `grid_min_overlap`), and a match implying a correction of node i beyond
-// 1 m + `place_radius_per_m` * path, or of its heading beyond 0.2 rad +
-// `place_rotation_per_m` * path (at most `place_max_rotation_rad`), is
-// refused, and so is one that is not unique: PSM started `place_ambiguity_m`
+// 1 m + `place.radius_per_m` * path, or of its heading beyond 0.2 rad +
+// `place.rotation_per_m` * path (at most `place.max_rotation_rad`), is
+// refused, and so is one that is not unique: PSM started `place.ambiguity_m`
 // off in any of 4 directions finds another pose with a residual within
-// `place_ambiguity_residual_ratio` (measured on the Intel log: of 133
+// `place.ambiguity_residual_ratio` (measured on the Intel log: of 133
 // supported matches 72 were wrong without these two checks, corridor aliases
 // and symmetric corridors seen both ways; with them 5 of 56) -- unless the
 // neighbours decide: of the match and its rivals, the one under which the
@@ -49,11 +49,11 @@
 // is closed on 8 of 8 noise draws instead of 1). A match is kept
 // only when another one, from a different keyframe within `place_support_path_m` of
 // path, agrees with it: the two loops and the two local chains between them
-// must close to `place_agree_m` + 2 % of that path and `place_agree_rad`
+// must close to `place.agree_m` + 2 % of that path and `place.agree_rad`
 // (one lone match is how aliases look); or when the node
 // `place_support_nodes` before or after i, matched by PSM from where this
 // match predicts it against the node as far from j, lands within
-// `place_agree_m` and `place_agree_rad` of the prediction (sparse logs: the
+// `place.agree_m` and `place.agree_rad` of the prediction (sparse logs: the
 // one match kept on ACES with seed-1 noise has no partner). Kept matches
 // become loop edges that are plain least squares (a Cauchy loss from a 15 m
 // error would not pull at all) until the first local round has found the
@@ -72,8 +72,8 @@
 #include <vector>
 
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/place_match.h"
 #include "nav/slam/scan_odometry.h"
-#include "nav/slam/scan_signature.h"
 #include "nav/slam/trajectory.h"
 
 namespace omnimerge::nav {
@@ -94,23 +94,13 @@ struct PoseGraphOptions {
   int grid_every = 4;                 // only every grid_every-th searching node runs the grid
   double grid_min_overlap = 0.4;      // PSM overlap a grid match needs (fraction); the largest wins
   bool place_search = true;           // loops found by place signatures, see above
-  ScanSignatureOptions signature;     // place signatures
+  PlaceSearchOptions place;           // candidates, the match and its checks (nav/slam/place_match.h)
   double place_spacing_m = 0.7;       // m of path between keyframes
-  double place_min_path_m = 10.0;     // m of path between a keyframe and its candidates
-  double place_max_distance_m = 0.3;  // m, signature distance a candidate needs
-  int place_candidates = 3;           // PSM-validated candidates per keyframe
-  double place_radius_per_m = 0.1;    // m of allowed correction per m of path
-  double place_rotation_per_m = 0.01;  // rad of allowed heading correction per m of path, over 0.2 rad ...
-  double place_max_rotation_rad = 1.0;  // ... capped (a symmetric corridor seen both ways is an alias at pi)
-  double place_ambiguity_m = 1.0;     // m, starts this far off must not find another pose as good (0 = no check)
-  double place_ambiguity_residual_ratio = 1.25;  // "as good": residual within this factor
   int place_disambiguation_nodes = 4;  // nodes each side whose matches decide between aliases (0 = refuse all)
   int place_disambiguation_min_hits = 3;  // neighbour pairs the kept alias needs ...
   int place_disambiguation_margin = 2;    // ... and more than any rival by this many
   int place_support_nodes = 2;         // nodes; the predicted-support check looks this far (0 = off)
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
-  double place_agree_m = 0.3;         // m, how well two supporting matches must agree ...
-  double place_agree_rad = 0.1;       // rad
   double loop_covariance_scale = 4.0; // factor on a loop match's covariance
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
@@ -136,23 +126,13 @@ struct PoseGraphOptions {
     v("grid_every", grid_every, "searching nodes");
     v("grid_min_overlap", grid_min_overlap, "fraction");
     v("place_search", place_search, "bool");
-    v("signature", signature, "place signatures");
+    v("place", place, "place search");
     v("place_spacing", place_spacing_m, "m");
-    v("place_min_path", place_min_path_m, "m");
-    v("place_max_distance", place_max_distance_m, "m");
-    v("place_candidates", place_candidates, "matches");
-    v("place_radius_per_m", place_radius_per_m, "m/m");
-    v("place_rotation_per_m", place_rotation_per_m, "rad/m");
-    v("place_max_rotation", place_max_rotation_rad, "rad");
-    v("place_ambiguity", place_ambiguity_m, "m");
-    v("place_ambiguity_residual_ratio", place_ambiguity_residual_ratio, "factor");
     v("place_disambiguation_nodes", place_disambiguation_nodes, "nodes");
     v("place_disambiguation_min_hits", place_disambiguation_min_hits, "pairs");
     v("place_disambiguation_margin", place_disambiguation_margin, "pairs");
     v("place_support_nodes", place_support_nodes, "nodes");
     v("place_support_path", place_support_path_m, "m");
-    v("place_agree", place_agree_m, "m");
-    v("place_agree_rotation", place_agree_rad, "rad");
     v("loop_covariance_scale", loop_covariance_scale, "factor");
     v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
     v("rounds", rounds, "optimisations");
