@@ -4,7 +4,8 @@
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Ceres REQUIRED)
-omnimerge_layer(NAME nav LIBS omnimerge::robot Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres)
+find_package(Threads REQUIRED)
+omnimerge_layer(NAME nav LIBS omnimerge::robot Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres Threads::Threads)
 # The scan projection and matching hot loops compare floats inside branch-free
 # selects; without this flag GCC keeps those as branches (an FP compare might
 # trap) and does not vectorise them. It changes no result: nothing here reads

@@ -1,5 +1,7 @@
 #include "nav/slam/pose_graph.h"
 
+#include "nav/slam/parallel_for.h"
+
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
@@ -72,12 +74,13 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
     const std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j2], *in.scans[i2], predicted);
     return m && m->overlap >= o.grid_min_overlap && PlacesAgree(m->X_PC, predicted, 0, o.place);
   };
-  std::vector<Match> found;
+  // Each keyframe's matches on their own (in parallel), then in keyframe order.
+  std::vector<std::vector<Match>> per_keyframe(kf.size());
   const PlaceSearchOptions& po = o.place;
-  for (size_t q = 0; q < kf.size(); ++q) {
+  ParallelFor(static_cast<int>(kf.size()), o.threads, [&](int q) {
     const int i = kf[q];
     std::vector<std::tuple<double, int, double>> cand;  // (signature distance, node, heading)
-    for (size_t c = 0; c < q; ++c) {
+    for (int c = 0; c < q; ++c) {
       const int j = kf[c];
       if (i - j < o.min_node_gap || path[i] - path[j] < po.min_path_m) continue;
       const SignatureMatch m = CompareSignatures(sig[c], sig[q], po.signature);
@@ -116,10 +119,12 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       if (ambiguous) continue;
       const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
       if (!WithinPlaceCorrection(implied, pose(i), path[i] - path[j], o.loop_radius_m, po)) continue;
-      ++res->place_matches;
-      found.push_back({j, i, m->X_PC, m->covariance});
+      per_keyframe[q].push_back({j, i, m->X_PC, m->covariance});
     }
-  }
+  });
+  std::vector<Match> found;
+  for (const std::vector<Match>& f : per_keyframe) found.insert(found.end(), f.begin(), f.end());
+  res->place_matches += static_cast<int>(found.size());
   // Support: two matches from different keyframes close along the path whose
   // loops agree with the local chains between them; failing that, a node a
   // few steps from i matched by PSM from where this match predicts it, near
@@ -162,9 +167,8 @@ Status PoseGraphOptions::Validate() const {
   }
   if (loop_stride < 1 || grid_every < 1 || !(grid_step_m >= 0) ||
       !(grid_min_overlap >= 0 && grid_min_overlap <= 1) || min_node_gap < 1 || max_candidates < 0 ||
-      rounds < 1 ||
-      max_iterations < 1) {
-    return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive");
+      rounds < 1 || max_iterations < 1 || threads < 0) {
+    return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
   }
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
@@ -239,6 +243,9 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   const ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
+  const auto loop_radius = [&](int i, int j) {
+    return std::min(o.max_loop_radius_m, o.loop_radius_m + o.loop_radius_per_m * (path[i] - path[j]));
+  };
   // Place edges are plain least squares until the first local round has
   // found the loop edges around them, then Cauchy like the other loops.
   std::vector<ceres::LossFunctionWrapper*> place_losses;
@@ -265,17 +272,22 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     }
   }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
-    int added = 0;
+    // Which pairs to match depends only on the poses, so the matches run in
+    // parallel and their edges are added in the same order after.
+    struct Job {
+      int j, i;
+      std::optional<ScanStep> m;
+      int64_t grid_matches = 0;
+    };
+    std::vector<Job> jobs;
     for (int i = o.min_node_gap; i < n; i += o.loop_stride) {
       if (!in.scans[i]) continue;
       const Pose2 pi = pose(i);
       std::vector<std::pair<double, int>> cand;
       for (int j = 0; j + o.min_node_gap <= i; ++j) {
         if (!in.scans[j]) continue;
-        const double r = std::min(o.max_loop_radius_m,
-                                  o.loop_radius_m + o.loop_radius_per_m * (path[i] - path[j]));
         const double d = std::hypot(x[j][0] - pi.x, x[j][1] - pi.y);
-        if (d <= r) cand.emplace_back(d, j);
+        if (d <= loop_radius(i, j)) cand.emplace_back(d, j);
       }
       std::sort(cand.begin(), cand.end());
       std::vector<int> picked;
@@ -288,32 +300,42 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
         picked.push_back(j);
         tried.insert({j, i});
         ++res.loop_candidates;
-        std::optional<ScanStep> m = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(pi));
-        // A match converges from about a metre; when the radius allows a larger
-        // error, start from a grid of positions of node i (in M) around its
-        // estimate, and keep the accepted match with the smallest residual.
-        const double r = std::min(o.max_loop_radius_m,
-                                  o.loop_radius_m + o.loop_radius_per_m * (path[i] - path[j]));
-        if (!m && o.grid_step_m > 0 && r > o.grid_step_m && (i / o.loop_stride) % o.grid_every == 0) {
-          const int k = static_cast<int>(std::floor(r / o.grid_step_m));
-          for (int gx = -k; gx <= k; ++gx) {
-            for (int gy = -k; gy <= k; ++gy) {
-              if ((gx == 0 && gy == 0) || std::hypot(gx, gy) * o.grid_step_m > r) continue;
-              const Pose2 moved{pi.x + gx * o.grid_step_m, pi.y + gy * o.grid_step_m, pi.theta};
-              ++res.grid_matches;
-              std::optional<ScanStep> g = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved));
-              if (!g || g->overlap < o.grid_min_overlap) continue;
-              if (!m || g->overlap > m->overlap + 0.02 ||
-                  (g->overlap > m->overlap - 0.02 && g->residual_m < m->residual_m)) {
-                m = g;
-              }
+        jobs.push_back({j, i, std::nullopt});
+      }
+    }
+    ParallelFor(static_cast<int>(jobs.size()), o.threads, [&](int k) {
+      Job& b = jobs[k];
+      const int i = b.i, j = b.j;
+      const Pose2 pi = pose(i);
+      std::optional<ScanStep>& m = b.m;
+      m = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(pi));
+      // A match converges from about a metre; when the radius allows a larger
+      // error, start from a grid of positions of node i (in M) around its
+      // estimate, and keep the accepted match overlapping most.
+      const double r = loop_radius(i, j);
+      if (!m && o.grid_step_m > 0 && r > o.grid_step_m && (i / o.loop_stride) % o.grid_every == 0) {
+        const int g = static_cast<int>(std::floor(r / o.grid_step_m));
+        for (int gx = -g; gx <= g; ++gx) {
+          for (int gy = -g; gy <= g; ++gy) {
+            if ((gx == 0 && gy == 0) || std::hypot(gx, gy) * o.grid_step_m > r) continue;
+            const Pose2 moved{pi.x + gx * o.grid_step_m, pi.y + gy * o.grid_step_m, pi.theta};
+            ++b.grid_matches;
+            std::optional<ScanStep> c = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved));
+            if (!c || c->overlap < o.grid_min_overlap) continue;
+            if (!m || c->overlap > m->overlap + 0.02 ||
+                (c->overlap > m->overlap - 0.02 && c->residual_m < m->residual_m)) {
+              m = c;
             }
           }
         }
-        if (!m) continue;
-        PoseGraphInput::Edge e{j, i, m->X_PC, o.loop_covariance_scale * m->covariance, true};
-        if (add(e)) ++added;
       }
+    });
+    int added = 0;
+    for (const Job& b : jobs) {
+      res.grid_matches += b.grid_matches;
+      if (!b.m) continue;
+      PoseGraphInput::Edge e{b.j, b.i, b.m->X_PC, o.loop_covariance_scale * b.m->covariance, true};
+      if (add(e)) ++added;
     }
     if (added > 0) {
       ceres::Solve(so, &problem, &summary);

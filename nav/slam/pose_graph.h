@@ -66,6 +66,8 @@
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
+// The PSM matches of the loop and place searches run on `threads` threads and
+// are merged in order: the result does not depend on the thread count.
 // Needs EkfSlamOptions::keep_scans.
 #pragma once
 
@@ -108,6 +110,8 @@ struct PoseGraphOptions {
   double huber_sigma = 0;             // sigmas, where sequential (and plain observation) losses turn linear
                                       // (0 = plain least squares)
   int max_iterations = 100;           // Ceres iterations per round
+  int threads = 0;                    // threads for the loop and place searches' PSM matches (0 = all
+                                      // the hardware has); the result does not depend on it
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
 
   Status Validate() const;
@@ -139,6 +143,7 @@ struct PoseGraphOptions {
     v("loop_outlier_chi2", loop_outlier_chi2, "chi-square");
     v("huber_sigma", huber_sigma, "sigmas");
     v("max_iterations", max_iterations, "iterations");
+    v("threads", threads, "threads");
     v("odometry_floor_var", odometry_floor_var, "m^2 or rad^2");
   }
 };

@@ -222,6 +222,28 @@ TEST(PoseGraph, PlaceSearchClosesALoopBeyondTheLocalSearchRadius) {
   EXPECT_LT(worst, 0.25) << "open chain was " << open_error << " m off";
 }
 
+// The loop and place searches match in parallel and merge in order: the
+// same bytes with one thread and with four.
+TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
+  const RingRun r = MakeRing(3);
+  PoseGraphOptions one, four;
+  one.threads = 1;
+  four.threads = 4;
+  auto a = OptimizeGraph(r.input, one);
+  auto b = OptimizeGraph(r.input, four);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_GE(a->place_loops + a->loop_edges, 2) << "the run must have searched and found loops";
+  EXPECT_EQ(a->loop_edges, b->loop_edges);
+  EXPECT_EQ(a->place_loops, b->place_loops);
+  EXPECT_EQ(a->grid_matches, b->grid_matches);
+  ASSERT_EQ(a->poses.size(), b->poses.size());
+  for (size_t k = 0; k < a->poses.size(); ++k) {
+    ASSERT_EQ(a->poses[k].pose.x, b->poses[k].pose.x) << k;
+    ASSERT_EQ(a->poses[k].pose.y, b->poses[k].pose.y) << k;
+    ASSERT_EQ(a->poses[k].pose.theta, b->poses[k].pose.theta) << k;
+  }
+}
+
 TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphInput in;
   EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // no nodes
@@ -235,6 +257,9 @@ TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphOptions bad;
   bad.loop_radius_m = 0;
   EXPECT_FALSE(bad.Validate().ok());
+  PoseGraphOptions bad_threads;
+  bad_threads.threads = -1;
+  EXPECT_FALSE(bad_threads.Validate().ok());
 }
 
 }  // namespace
