@@ -758,6 +758,8 @@ void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
       int k = -1;
       double nearest = o.reobserve_radius_m;
       for (int c = std::max(0, h.j - kPlaceNeighbours); c <= std::min(q - 1, h.j + kPlaceNeighbours); ++c) {
+        // Old ground only: a recent reference near the robot proves nothing.
+        if (refs_[q].path_m - refs_[c].path_m < o.place.min_path_m) continue;
         const double d = TranslationDistance(landmark_pose(c), X_MB_pred);
         if (d < nearest) nearest = d, k = c;
       }
@@ -806,7 +808,7 @@ void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
     // The robot is at reference q: X_jq is the robot in j's frame.
     const double path = std::isfinite(refs_[j].path_m) ? path_q - refs_[j].path_m : 0;
     if (std::isfinite(refs_[j].path_m) &&
-        !WithinPlaceCorrection(landmark_pose(j) * m->match.X_PC, X_MB, path, 1.0, o.place)) {
+        !WithinPlaceCorrection(landmark_pose(j) * m->match.X_PC, X_MB, path, /*base_radius_m=*/1.0, o.place)) {
       continue;
     }
     PlaceHypothesis h{q, j, {m->match.X_PC}, {0}, 0};
