@@ -339,8 +339,9 @@ class EkfSlam : public SensorSink {
   // frame); `upper_bound`: for a passive reference, a bound of the covariance.
   void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy,
                        bool upper_bound = false) const;
-  // Place search (header): candidates for the new reference q (the robot is
-  // at it), validated, and the supported one observed.
+  // Place search (header), at each new reference q (the robot is at it): the
+  // pending hypotheses checked with this scan (a confirmed one observed),
+  // then new hypotheses from q's signature.
   void SearchPlaces(int q, const PolarScan& scan);
   void TrackOdometry(double left_m, double right_m);  // X_OB_ and the step covariance only
   // The covariance prediction and updates work on: P_AA with compressed
