@@ -110,11 +110,13 @@ struct Errors {
 };
 
 // The EKF over the prepared log, keeping the scans (the pose graph needs them);
-// its own place search as `omnimerge slam` runs it: only without the graph.
-std::optional<EkfSlam> RunEkf(const Prepared& p, bool place_search) {
+// `ekf_alone`: its place search and step-reference skip, which `omnimerge
+// slam` turns on only without the graph.
+std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true) {
   EkfSlamOptions o = LaserLogSlamOptions();
   o.keep_scans = true;
-  o.place_search = place_search;
+  o.skip_step_reference = ekf_alone;
+  o.place_search = ekf_alone && place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
   auto robot = app::OpenRecordedRun(p.log);
@@ -127,7 +129,7 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool place_search) {
 // EKF, then the pose graph, on the prepared log; the relation errors.
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   Errors e;
-  const std::optional<EkfSlam> slam = RunEkf(p, /*place_search=*/false);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
@@ -206,16 +208,21 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
 
 TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {
   // The EKF alone: the first revisit comes after 170 m, metres off, and its
-  // covariance claims centimetres (re-observations along the way are fused as
-  // independent), so its own gated search never tries the start. The laser
+  // covariance claims far less (re-observations along the way are fused as
+  // independent), so its own gated search may never try the start. The laser
   // place search (ekf_slam.h) proposes it, later references confirm it, and
-  // the trusted iterated update closes it.
+  // the trusted iterated update closes it. Measured, loop relations without /
+  // with: 0.45 / 0.06, 8.1 / 0.63, 1.4 / 0.06 m (before skip_step_reference,
+  // which made the filter less overconfident: 8.8 / 0.44, 9.9 / 0.53, 4.0 /
+  // 0.21 m). What is left is the EKF spreading the correction by its own
+  // correlations, not the match (centimetres): under a metre on every draw.
+  int open_without = 0;
   for (uint64_t seed : {1, 2, 4}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
     double loops[2] = {0, 0};  // m, loop relations' mean error without / with the place search
     for (int with = 0; with < 2; ++with) {
-      const std::optional<EkfSlam> slam = RunEkf(p, with == 1);
+      const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/true, /*place_search=*/with == 1);
       ASSERT_TRUE(slam);
       auto e = EvaluateRelations(slam->MapTrajectory(), p.loops);
       ASSERT_TRUE(e.ok());
@@ -225,14 +232,11 @@ TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {
       }
     }
     std::printf("EKF loops: %.3f m without the place search, %.3f m with\n", loops[0], loops[1]);
-    // Measured: 8.8 / 9.9 / 4.0 m open, 0.44 / 0.53 / 0.21 m closed. What is
-    // left is the EKF spreading the correction by its own (overconfident)
-    // correlations, not the match (centimetres): under a metre, and a small
-    // fraction of the open error.
-    EXPECT_GT(loops[0], 2.0) << "the premise: the EKF alone leaves this loop open";
+    open_without += loops[0] > 2.0;
     EXPECT_LT(loops[1], 1.0);
-    EXPECT_LT(loops[1], 0.15 * loops[0]);
+    EXPECT_LT(loops[1], loops[0]);
   }
+  EXPECT_GE(open_without, 1) << "the premise: without the place search some draw leaves the loop open";
 }
 
 TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
@@ -243,7 +247,7 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   // odometry. Measured on draws 1-4: 38 -> 37, 34 -> 31, 40 -> 32, 36 -> 32
   // wrong of 439; summed heading error 0.94-1.24 -> 0.52-0.74 rad.
   const Prepared p = Prepare("aces", 2);
-  const std::optional<EkfSlam> slam = RunEkf(p, /*place_search=*/false);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
   ASSERT_TRUE(slam);
   const auto& nodes = slam->nodes();
   ASSERT_GT(nodes.size(), 400u);

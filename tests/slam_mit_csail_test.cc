@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "app/log_tools.h"
 #include "nav/slam/ekf_slam.h"
@@ -52,14 +53,22 @@ void Print(const char* name, const Split& s) {
 TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   auto rel = ReadRelations(kRelations);
   ASSERT_TRUE(rel.ok()) << rel.status().message();
-  EkfSlamOptions o = LaserLogSlamOptions();
-  o.keep_scans = true;
-  auto slam = EkfSlam::Create(o);
-  ASSERT_TRUE(slam.ok());
-  auto robot = app::OpenRecordedRun(kLog);
-  ASSERT_TRUE(robot.ok()) << robot.status().message();
-  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
-  const Split e = Evaluate(slam->MapTrajectory(), *rel);
+  // As `omnimerge slam` runs it: the EKF alone with its place search and
+  // step-reference skip, the EKF under the graph without (ekf_slam.h).
+  const auto run = [](bool ekf_alone) -> std::optional<EkfSlam> {
+    EkfSlamOptions o = LaserLogSlamOptions();
+    o.keep_scans = true;
+    o.place_search = o.skip_step_reference = ekf_alone;
+    auto slam = EkfSlam::Create(o);
+    auto robot = app::OpenRecordedRun(kLog);
+    EXPECT_TRUE(slam.ok() && robot.ok());
+    if (!slam.ok() || !robot.ok()) return std::nullopt;
+    EXPECT_TRUE(app::ReplayAll(**robot, *slam).ok());
+    return std::move(*slam);
+  };
+  const std::optional<EkfSlam> alone = run(true);
+  ASSERT_TRUE(alone);
+  const Split e = Evaluate(alone->MapTrajectory(), *rel);
   Print("ekf", e);
   EXPECT_EQ(e.all.relations, static_cast<int>(rel->size()));
   EXPECT_EQ(e.all.skipped, 0);
@@ -67,6 +76,8 @@ TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   // Loops closed: loop relations within 5x the local ones (unclosed: metres).
   EXPECT_LT(e.loops.translational_error_mean, 5 * e.local.translational_error_mean);
 
+  const std::optional<EkfSlam> slam = run(false);
+  ASSERT_TRUE(slam);
   auto g = OptimizePoseGraph(*slam);
   ASSERT_TRUE(g.ok()) << g.status().message();
   const Split p = Evaluate(g->poses, *rel);

@@ -117,6 +117,7 @@ EkfSlamOptions LaserLogSlamOptions() {
   // 10 / 20 / 40 / 80 references active.
   o.active_max_references = 40;
   o.place_search = true;
+  o.skip_step_reference = true;
   return o;
 }
 
@@ -657,6 +658,10 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
     std::vector<std::tuple<double, int, Eigen::Matrix2d>> cand;
     const int newest = landmarks() - 1;
     for (int i = 0; i < landmarks(); ++i) {
+      // Its match would be the step the prediction already used (header).
+      if (options_.scan_prediction && options_.skip_step_reference && i == newest && refs_[i].node == node - 1) {
+        continue;
+      }
       // A passive reference (compressed updates) is first tried against a
       // bound of S, which rules most of them out without their terms.
       const bool bound_first = compressed() && active_.slot[i] < 0 && i != newest;

@@ -52,7 +52,15 @@
 // only seeds the guesses and the prediction is the scan-matched step between
 // consecutive scans with its covariance (nav/slam/scan_odometry.h: several
 // guesses, so stale or jumping odometry, as in CARMEN logs, cannot turn the
-// filter). Off (default) it is Eq. (3) with the wheel error model.
+// filter). Off (default) it is Eq. (3) with the wheel error model. With it,
+// the newest reference taken at the previous scan, re-observed by this scan,
+// is PSM of the same two scans the step was: fused twice, one measurement
+// halves the step's variance. `skip_step_reference` leaves that one out
+// (measured, EKF alone, docs/slam.md: ACES 0.057-0.121 -> 0.056-0.124 m, 4
+// of 5 better, Intel's worst draws 0.055 -> 0.037 and 0.041 -> 0.035 m). On in
+// LaserLogSlamOptions; `omnimerge slam` turns it off under the pose graph,
+// whose robust observation edges use that second match as a second opinion
+// (there, with it on: Intel's C++ draw 0.030 -> 0.050 m).
 //
 // Compressed updates (`active_max_references` > 0), after Guivant & Nebot
 // 2001 ("Optimization of the simultaneous localization and map-building
@@ -166,6 +174,8 @@ struct EkfSlamOptions {
   double grid_min_overlap = 0.6;       // PSM overlap a grid match needs (fraction)
   bool scan_prediction = false;        // predict from scan-matched steps (wheel odometry seeds only)
   ScanOdometryOptions steps;           // for scan_prediction
+  bool skip_step_reference = false;    // scan_prediction: the newest reference is not re-observed by the
+                                       // scan right after the one it was taken at (see above)
   int max_matches_per_scan = 2;        // references matched per scan
   // Re-observing the same reference from almost the same pose gives errors
   // that are strongly correlated (same reference noise, same geometry); fusing
@@ -203,6 +213,7 @@ struct EkfSlamOptions {
     v("grid_min_overlap", grid_min_overlap, "fraction");
     v("scan_prediction", scan_prediction, "bool");
     v("steps", steps, "scan-matched steps");
+    v("skip_step_reference", skip_step_reference, "bool");
     v("max_matches_per_scan", max_matches_per_scan, "references");
     v("update_min_travel", update_min_travel_m, "m");
     v("update_min_rotation", update_min_rotation_rad, "rad");
@@ -224,7 +235,9 @@ struct EkfSlamOptions {
 // rad per step), observation floors 0.01 m and 0.004 rad (re-observations of
 // nearby references are correlated; the default floors made the filter
 // overconfident and gate out true loop closures), three matches per scan;
-// compressed updates with at most 40 references active.
+// compressed updates with at most 40 references active; the place search and
+// skip_step_reference (both for the EKF alone: `omnimerge slam` turns them
+// off under the pose graph).
 EkfSlamOptions LaserLogSlamOptions();
 
 struct ReferenceScan {

@@ -251,6 +251,37 @@ TEST(EkfSlam, UpdateAndAppendFollowEquations2And15To17) {
   EXPECT_TRUE(slam->state().allFinite());
 }
 
+// With scan-matched prediction, the scan after a new reference would match
+// that reference: PSM of the same two scans the step was, fused a second
+// time. skip_step_reference leaves exactly those out and no other.
+TEST(EkfSlam, TheStepsOwnScanPairIsNotFusedTwice) {
+  const auto run = [](bool skip) {
+    EkfSlamOptions o = TestOptions(false);
+    o.scan_prediction = true;
+    o.update_min_travel_m = 0;  // every scan updates, as on logs with a metre between scans
+    o.skip_step_reference = skip;
+    auto slam = EkfSlam::Create(o);
+    EXPECT_TRUE(slam.ok());
+    RunLoop(*slam, LoopRoom(), 1, 5, /*combined=*/false);
+    return std::move(*slam);
+  };
+  // Observations of reference r by the node right after the one it was
+  // taken at, while r was the newest.
+  const auto duplicates = [](const EkfSlam& slam) {
+    const auto& refs = slam.references();
+    int n = 0;
+    for (const ScanObservation& ob : slam.observations()) {
+      const size_t r = static_cast<size_t>(ob.reference);
+      n += refs[r].node == ob.node - 1 && (r + 1 == refs.size() || refs[r + 1].node >= ob.node);
+    }
+    return n;
+  };
+  const EkfSlam with = run(false), without = run(true);
+  EXPECT_GT(duplicates(with), 10) << "the test needs the duplicates to happen";
+  EXPECT_EQ(duplicates(without), 0);
+  EXPECT_GT(without.observations().size(), 100u) << "the other references are still re-observed";
+}
+
 // A loop closure the covariance says is impossible: 20 m round a circle with
 // a 2 % wheel bias and wheel noise 1000x too small, so the estimate ends
 // metres from the start while its covariance claims centimetres. The trusted
