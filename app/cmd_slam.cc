@@ -44,16 +44,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   }
   // Recorded runs (CARMEN logs above all) have odometry that can be stale or
   // jump: the scan-matched step is the prediction (docs/slam.md).
-  nav::EkfSlamOptions o = nav::LaserLogSlamOptions();
+  nav::EkfSlamOptions o = nav::LaserLogSlamOptions(/*for_pose_graph=*/a.backend != "ekf");
   o.prep.max_range_m = a.max_range_m;
-  o.keep_scans = a.backend != "ekf";
-  // The EKF alone's settings (nav/slam/ekf_slam.h). Under the pose graph:
-  // the graph runs its own place search, which checks a match against the
-  // nodes on both sides (the EKF's closures as observation edges made ACES
-  // draw 3 0.043 -> 0.048 m), and it uses the newest reference's match as a
-  // robust second opinion on the step (skipped, Intel's C++ draw 0.030 ->
-  // 0.050 m; docs/slam.md).
-  o.place_search = o.skip_step_reference = a.backend == "ekf";
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
   SlamRun run;
   run.slam = std::make_unique<nav::EkfSlam>(std::move(slam));

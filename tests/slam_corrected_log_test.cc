@@ -109,14 +109,12 @@ struct Errors {
   PoseGraphResult graph;
 };
 
-// The EKF over the prepared log, keeping the scans (the pose graph needs them);
-// `ekf_alone`: its place search and step-reference skip, which `omnimerge
-// slam` turns on only without the graph.
+// The EKF over the prepared log as `omnimerge slam` runs it, alone or for the
+// pose graph (LaserLogSlamOptions), keeping the scans either way.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true) {
-  EkfSlamOptions o = LaserLogSlamOptions();
+  EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
-  o.skip_step_reference = ekf_alone;
-  o.place_search = ekf_alone && place_search;
+  o.place_search = o.place_search && place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
   auto robot = app::OpenRecordedRun(p.log);

@@ -53,13 +53,9 @@ void Print(const char* name, const Split& s) {
 TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   auto rel = ReadRelations(kRelations);
   ASSERT_TRUE(rel.ok()) << rel.status().message();
-  // As `omnimerge slam` runs it: the EKF alone with its place search and
-  // step-reference skip, the EKF under the graph without (ekf_slam.h).
+  // As `omnimerge slam` runs it: the EKF alone, and the EKF for the graph.
   const auto run = [](bool ekf_alone) -> std::optional<EkfSlam> {
-    EkfSlamOptions o = LaserLogSlamOptions();
-    o.keep_scans = true;
-    o.place_search = o.skip_step_reference = ekf_alone;
-    auto slam = EkfSlam::Create(o);
+    auto slam = EkfSlam::Create(LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone));
     auto robot = app::OpenRecordedRun(kLog);
     EXPECT_TRUE(slam.ok() && robot.ok());
     if (!slam.ok() || !robot.ok()) return std::nullopt;

@@ -100,7 +100,7 @@ Status EkfSlamOptions::Validate() const {
   return Status::Ok();
 }
 
-EkfSlamOptions LaserLogSlamOptions() {
+EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph) {
   EkfSlamOptions o;
   o.scan_prediction = true;
   o.steps.psm.min_sigma_theta_rad = 0.005;
@@ -116,8 +116,8 @@ EkfSlamOptions LaserLogSlamOptions() {
   // docs/BENCHMARKS.md the EKF took 250 s without, 28 / 19 / 12 / 15 s with
   // 10 / 20 / 40 / 80 references active.
   o.active_max_references = 40;
-  o.place_search = true;
-  o.skip_step_reference = true;
+  o.place_search = o.skip_step_reference = !for_pose_graph;
+  o.keep_scans = for_pose_graph;
   return o;
 }
 

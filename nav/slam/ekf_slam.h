@@ -58,8 +58,8 @@
 // halves the step's variance. `skip_step_reference` leaves that one out
 // (measured, EKF alone, docs/slam.md: ACES 0.057-0.121 -> 0.056-0.124 m, 4
 // of 5 better, Intel's worst draws 0.055 -> 0.037 and 0.041 -> 0.035 m). On in
-// LaserLogSlamOptions; `omnimerge slam` turns it off under the pose graph,
-// whose robust observation edges use that second match as a second opinion
+// LaserLogSlamOptions, off in LaserLogSlamOptions(for_pose_graph): the pose
+// graph's robust observation edges use that second match as a second opinion
 // (there, with it on: Intel's C++ draw 0.030 -> 0.050 m).
 //
 // Compressed updates (`active_max_references` > 0), after Guivant & Nebot
@@ -236,9 +236,13 @@ struct EkfSlamOptions {
 // nearby references are correlated; the default floors made the filter
 // overconfident and gate out true loop closures), three matches per scan;
 // compressed updates with at most 40 references active; the place search and
-// skip_step_reference (both for the EKF alone: `omnimerge slam` turns them
-// off under the pose graph).
-EkfSlamOptions LaserLogSlamOptions();
+// skip_step_reference. `for_pose_graph`: the EKF that feeds the pose graph
+// keeps its scans and runs neither: the graph has its own place search, which
+// checks a match against the nodes on both sides (the EKF's closures as
+// observation edges made ACES draw 3 0.043 -> 0.048 m), and its robust
+// observation edges use the newest reference's match as a second opinion on
+// the step (skipped, Intel's C++ draw 0.030 -> 0.050 m; docs/slam.md).
+EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph = false);
 
 struct ReferenceScan {
   int index = 0;       // landmark index i (state rows 3 + 3i .. 5 + 3i)
