@@ -790,6 +790,8 @@ void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
     // The state moves: what is still pending was predicted from the old one.
     places_pending_.clear();
     LoopClosureAttempt a{accept->first, static_cast<int>(nodes_.size()), false, ""};
+    // PSM once more from the landed pose (it converges at once): the check
+    // ran the step matcher, the observation needs the observation floors.
     a.accepted = TryObserve(accept->first, scan, accept->second, o.loop_gate_chi2, &a.why, o.place_iterations,
                             /*trust_measurement=*/true);
     loops_.push_back(a);
