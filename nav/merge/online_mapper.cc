@@ -274,8 +274,9 @@ void OnlineMapper::Impl::TryLoopClosure(MapperEvent e, int k) {
       return;
     }
   }
-  if (!Validate(ekf.references()[e.matched].scan, ekf.references()[k].scan, &e)) return;
-  ekf.AddLoopClosureCandidate(e.matched, PanoramaHeadingRad(e.shift));
+  const std::optional<PsmMatch> m = Validate(ekf.references()[e.matched].scan, ekf.references()[k].scan, &e);
+  if (!m) return;
+  ekf.AddLoopClosureCandidate(e.matched, k, m->X_RC);
   pending_loop = PendingLoop{std::move(e), ekf.loop_closures().size()};
 }
 

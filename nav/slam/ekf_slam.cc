@@ -520,8 +520,8 @@ void EkfSlam::FlushIfFull() {
   if (compressed() && static_cast<int>(active_.block.size()) - 1 > options_.active_max_references) Flush();
 }
 
-void EkfSlam::AddLoopClosureCandidate(int reference, std::optional<double> heading) {
-  pending_loops_.emplace_back(reference, heading);
+void EkfSlam::AddLoopClosureCandidate(int reference, int current, const Pose2& X_RjRc) {
+  pending_loops_.push_back({reference, current, X_RjRc});
 }
 
 bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
@@ -633,14 +633,17 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
     last_scan_ = scan;
   }
   // Caller-supplied loop closures first (they may move the robot a lot).
-  for (const auto& [r, heading] : pending_loops_) {
-    LoopClosureAttempt a{r, node, false, ""};
-    if (r < 0 || r >= landmarks()) {
-      a.why = "no reference " + std::to_string(r);
+  for (const PendingLoop& p : pending_loops_) {
+    LoopClosureAttempt a{p.reference, node, false, ""};
+    if (p.reference < 0 || p.reference >= landmarks()) {
+      a.why = "no reference " + std::to_string(p.reference);
+    } else if (p.current < 0 || p.current >= landmarks()) {
+      a.why = "no current reference " + std::to_string(p.current);
+    } else if (!p.X_RjRc.IsFinite()) {
+      a.why = "the candidate's pose is not finite";
     } else {
-      Pose2 guess = landmark_pose(r).Between(robot_pose());
-      if (heading) guess.theta = NormalizeAngle(*heading);
-      a.accepted = TryObserve(r, scan, guess, options_.loop_gate_chi2, &a.why);
+      const Pose2 guess = p.X_RjRc * landmark_pose(p.current).Between(robot_pose());
+      a.accepted = TryObserve(p.reference, scan, guess, options_.loop_gate_chi2, &a.why);
     }
     loops_.push_back(a);
   }

@@ -317,8 +317,16 @@ class EkfSlam : public SensorSink {
   // Eqs. (14)-(17): appends a reference pose measured as z_BR (pose of the new
   // reference in the robot frame) with covariance R; returns its index.
   int AppendLandmark(const Pose2& z_BR, const Eigen::Matrix3d& R, ReferenceScan scan);
-  // Place recognition's candidate: tried with the next scan.
-  void AddLoopClosureCandidate(int reference, std::optional<double> heading_rad = std::nullopt);
+  // Place recognition's candidate, tried with the next scan: reference
+  // `current` (usually the newest) was found at X_RjRc in reference j's
+  // frame (the caller's validating match, or the same place turned by the
+  // image's heading). PSM against reference j starts at X_RjRc times the
+  // robot's pose in reference `current`'s frame from the state: seed 000's
+  // "transforming the coordinate frame of the current reference scan to the
+  // matching reference scan" (Section V), the reading the place search above
+  // uses too; the state is trusted only over the few cm since `current`,
+  // never across the loop, where it may be metres off.
+  void AddLoopClosureCandidate(int reference, int current, const Pose2& X_RjRc);
 
   Pose2 robot_pose() const;                    // X_MB
   Eigen::Matrix3d robot_covariance() const;    // of (theta, x, y), state order
@@ -397,7 +405,11 @@ class EkfSlam : public SensorSink {
   std::vector<ScanNode> nodes_;
   std::vector<ScanObservation> observations_;
   std::vector<LoopClosureAttempt> loops_;
-  std::vector<std::pair<int, std::optional<double>>> pending_loops_;
+  struct PendingLoop {
+    int reference, current;
+    Pose2 X_RjRc;
+  };
+  std::vector<PendingLoop> pending_loops_;
   std::vector<ScanSignature> signatures_;  // place search: per reference, made when first needed
   struct PlaceHypothesis {
     int q, j;                 // new reference when proposed, older reference matched

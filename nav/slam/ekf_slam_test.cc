@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 
@@ -33,8 +34,10 @@ struct Drive {
 
 // Drives a rectangle loop around the central block `laps` times; scans at
 // every 5 cm / small turn step, odometry noise drawn from the filter's own
-// wheel model (left/right distance and wheel separation).
-Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, bool combined) {
+// wheel model (left/right distance and wheel separation). `after_step(k)`,
+// when given, runs after step k's scans.
+Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, bool combined,
+              const std::function<void(int)>& after_step = nullptr) {
   std::mt19937 rng(seed);
   const WheelNoise& wn = slam.options().odometry;
   std::normal_distribution<double> N(0, 1);
@@ -70,6 +73,7 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, b
       slam.AddScan("laser_rear", r);
     }
     d.truth.push_back(truth);
+    if (after_step) after_step(static_cast<int>(d.truth.size()) - 1);
   };
   const double legs[2] = {4.4, 3.4};
   for (int lap = 0; lap < laps; ++lap) {
@@ -464,31 +468,48 @@ TEST(EkfSlam, CompressedUpdatesMakeTheFullFiltersMap) {
   }
 }
 
-TEST(EkfSlam, CallerSuppliedLoopClosureIsValidatedByPsm) {
+// A caller's loop closure (the online mapper's image match, validated by PSM
+// between two reference scans) is tried where it puts the robot, not where
+// the state does. The state is kidnapped on the last leg of a loop: a
+// prediction 1.2 m / 0.45 rad wrong with a covariance that denies it, so
+// nothing re-observed near the start is accepted. Started from the caller's
+// pose of the newest reference in reference 0's frame (the truth, 5 cm and
+// 2 degrees off, as a validating match is), PSM lands on the true pose;
+// started from the state's relative pose (1.3 m off), it does not.
+TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
   const PolygonRoom room = LoopRoom();
-  auto slam = EkfSlam::Create(TestOptions(true));
-  ASSERT_TRUE(slam.ok());
-  RunLoop(*slam, room, 1, 7, true);
-  ASSERT_GT(slam->landmarks(), 3);
-  // Kidnap: odometry jumps 0.6 m and 25 degrees with no wheel motion; only a
-  // loop closure with a heading hint can recover it.
-  const Pose2 before = slam->robot_pose();
-  std::mt19937 rng(1);
-  // Ask for reference 0 (the start, which the loop ended next to).
-  slam->AddLoopClosureCandidate(0, std::nullopt);
-  slam->AddLoopClosureCandidate(1000, std::nullopt);  // no such reference: an answer, no crash
-  LaserScan f = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgFront(), rng);
-  LaserScan r = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgRear(), rng);
-  f.stamp = r.stamp = Time::FromSeconds(1e4);
-  slam->AddScan("laser_front", f);
-  slam->AddScan("laser_rear", r);
-  ASSERT_EQ(slam->loop_closures().size(), 2u);
-  EXPECT_TRUE(slam->loop_closures()[0].accepted) << slam->loop_closures()[0].why;
-  EXPECT_FALSE(slam->loop_closures()[1].accepted);
-  EXPECT_FALSE(slam->loop_closures()[1].why.empty());
-  // Back at the start: the estimate is close to the map origin.
-  EXPECT_LT(TranslationDistance(slam->robot_pose(), Pose2{}), 0.05)
-      << "before " << before.ToString();
+  for (const bool from_caller : {true, false}) {
+    SCOPED_TRACE(from_caller ? "caller's pose" : "state's relative pose");
+    auto slam = EkfSlam::Create(TestOptions(true));
+    ASSERT_TRUE(slam.ok());
+    const Drive d = RunLoop(*slam, room, 1, 7, true, [&](int k) {
+      if (k == 300) slam->PredictStep({1.0, 0.6, 0.45}, 1e-8 * Eigen::Matrix3d::Identity());
+    });
+    const int k = slam->landmarks() - 1;
+    ASSERT_GT(slam->references()[k].node, 300) << "no reference after the kidnap";
+    const Pose2 X_R0B = d.truth[slam->references()[0].node].Between(d.truth.back());
+    ASSERT_GT(TranslationDistance(slam->landmark_pose(0).Between(slam->robot_pose()), X_R0B), 1.0);
+    const Pose2 X_R0Rk = from_caller
+                             ? d.truth[slam->references()[0].node].Between(d.truth[slam->references()[k].node]) *
+                                   Pose2{0.04, -0.03, 0.035}
+                             : slam->landmark_pose(0).Between(slam->landmark_pose(k));
+    slam->AddLoopClosureCandidate(0, k, X_R0Rk);
+    slam->AddLoopClosureCandidate(1000, k, X_R0Rk);  // no such reference: an answer, no crash
+    std::mt19937 rng(3);
+    LaserScan f = testing::CastScan(room, d.truth.back(), testing::UrgFront(), rng);
+    LaserScan r = testing::CastScan(room, d.truth.back(), testing::UrgRear(), rng);
+    f.stamp = r.stamp = Time::FromSeconds(1e4);
+    slam->AddScan("laser_front", f);
+    slam->AddScan("laser_rear", r);
+    ASSERT_EQ(slam->loop_closures().size(), 2u);
+    EXPECT_FALSE(slam->loop_closures()[1].accepted);
+    EXPECT_FALSE(slam->loop_closures()[1].why.empty());
+    const LoopClosureAttempt& a = slam->loop_closures()[0];
+    const bool landed = a.accepted && slam->observations().back().reference == 0 &&
+                        TranslationDistance(slam->observations().back().X_RB, X_R0B) < 0.03 &&
+                        RotationDistance(slam->observations().back().X_RB, X_R0B) < 0.01;
+    EXPECT_EQ(landed, from_caller) << (a.accepted ? "accepted" : a.why);
+  }
 }
 
 // Drives the bottom leg of LoopRoom with exact steps (small covariance), then
