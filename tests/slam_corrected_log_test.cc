@@ -210,10 +210,11 @@ TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {
   // independent), so its own gated search may never try the start. The laser
   // place search (ekf_slam.h) proposes it, later references confirm it, and
   // the trusted iterated update closes it. Measured, loop relations without /
-  // with: 0.45 / 0.06, 8.1 / 0.63, 1.4 / 0.06 m (before skip_step_reference,
-  // which made the filter less overconfident: 8.8 / 0.44, 9.9 / 0.53, 4.0 /
-  // 0.21 m). What is left is the EKF spreading the correction by its own
-  // correlations, not the match (centimetres): under a metre on every draw.
+  // with: 6.7 / 0.78, 15.4 / 0.42, 6.4 / 0.31 m (before the steps' odometry
+  // prior, docs/slam.md: 0.45 / 0.06, 8.1 / 0.63, 1.4 / 0.06 m; before
+  // skip_step_reference too: 8.8 / 0.44, 9.9 / 0.53, 4.0 / 0.21 m). What is
+  // left is the EKF spreading the correction by its own correlations, not the
+  // match (centimetres): under a metre on every draw.
   int open_without = 0;
   for (uint64_t seed : {1, 2, 4}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));

@@ -104,11 +104,13 @@ EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph) {
   EkfSlamOptions o;
   o.scan_prediction = true;
   o.steps.psm.min_sigma_theta_rad = 0.005;
-  // The EKF's steps by residual alone: with the odometry prior of the step
-  // selection (nav/slam/scan_odometry.h) the MIT EKF went 0.028 -> 0.078 m
-  // and 10 of the 16 noisy logs got worse (6 better); the pose graph, which
-  // uses it, got better on 16 of 17 (docs/slam.md).
-  o.steps.select_by_odometry = false;
+  // The step selection's weak odometry prior (nav/slam/scan_odometry.h) for
+  // the EKF alone, since its place search closes its loops: ACES better on 9
+  // of 11 noise draws (0.056-0.124 -> 0.042-0.091 m on the script's five),
+  // Intel on 10 of 12, FR079 up to 2 mm worse, MIT 0.0279 -> 0.0281 m
+  // (docs/slam.md). Not under the pose graph: no better there, and ACES's
+  // first draw 0.0425 -> 0.0479 m.
+  o.steps.select_by_odometry = !for_pose_graph;
   o.psm.min_sigma_xy_m = 0.01;
   o.psm.min_sigma_theta_rad = 0.004;
   o.max_matches_per_scan = 3;

@@ -24,8 +24,8 @@
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
 // the steps. The gate is wide enough for the MIT log's rotation over-reported
 // by 25 %.
-// Selection (`select_by_odometry`, on by default, off for the EKF in
-// LaserLogSlamOptions): of the matches inside the gate the one minimising
+// Selection (`select_by_odometry`, on by default, off for the EKF that feeds
+// the pose graph in LaserLogSlamOptions): of the matches inside the gate the one minimising
 // (residual / `select_residual_sigma_m`)^2 + (distance from the odometry /
 // (`select_odometry_sigma_m` + `select_odometry_fraction` * step))^2 wins, the
 // most probable one under a residual likelihood and a weak odometry prior.
