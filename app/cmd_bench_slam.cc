@@ -18,6 +18,7 @@
 #include "nav/scan/psm.h"
 #include "nav/scan/testing/polygon_room.h"
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/testing/ekf_workload.h"
 
 namespace omnimerge::app {
 namespace {
@@ -125,34 +126,16 @@ struct EkfArgs {
   bool json = false;
 };
 
-// A filter of `landmarks` reference scans along a straight path.
-Result<nav::EkfSlam> BenchFilter(int landmarks, int active, const Eigen::Matrix3d& R) {
-  nav::EkfSlamOptions o;
-  o.active_max_references = active;
-  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
-  for (int i = 0; i < landmarks; ++i) {
-    slam.Predict(0.1, 0.1005);
-    slam.AppendLandmark(Pose2{0.5, 0.1, 0.02}, R, nav::ReferenceScan{});
-  }
-  return slam;
-}
-
 // Mean ms per update (each followed by a prediction) over a drive back along
-// the path: every update observes one of the 3 references around a point
-// that moves one reference per 4 updates, as a robot re-observing its
-// neighbourhood does. With compressed updates the mean includes the full
-// updates of the pending terms.
-Result<double> LocalUpdateMs(const EkfArgs& a, int active, const Eigen::Matrix3d& R) {
-  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, BenchFilter(a.landmarks, active, R));
+// the path (nav/slam/testing/ekf_workload.h). With compressed updates the
+// mean includes the full updates of the pending terms.
+Result<double> LocalUpdateMs(const EkfArgs& a, int active) {
+  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::testing::StraightPathFilter(a.landmarks, active));
   std::mt19937 rng(4);
-  std::normal_distribution<double> N(0, 0.01);
   const int count = std::max(a.updates, 4 * 3 * (a.active + 1));  // several full updates of the terms
   const auto t0 = Clock::now();
   for (int k = 0; k < count; ++k) {
-    const int back = (k / 4 + static_cast<int>(rng() % 3)) % a.landmarks;  // wraps on long runs
-    const int i = a.landmarks - 1 - back;
-    const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
-    slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, R, 1e9);
+    nav::testing::NoisyUpdate(slam, nav::testing::LocalReference(a.landmarks, k, rng), rng);
     slam.Predict(0.05, 0.05);
   }
   // The pending terms applied to the whole covariance: part of the cost.
@@ -164,17 +147,15 @@ Status RunEkf(const EkfArgs& a) {
   if (a.landmarks <= 0 || a.updates <= 0 || a.active <= 0) {
     return InvalidArgument("--landmarks, --updates and --active must be positive");
   }
-  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
-  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, BenchFilter(a.landmarks, 0, R));
+  const Eigen::Matrix3d R = nav::testing::BenchObservationCovariance();
+  OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::testing::StraightPathFilter(a.landmarks));
   std::mt19937 rng(3);
-  std::normal_distribution<double> N(0, 0.01);
   std::vector<double> t_upd, t_pred;
   int accepted = 0;
   for (int k = 0; k < a.updates; ++k) {
     const int i = static_cast<int>(rng() % a.landmarks);
-    const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
     auto t0 = Clock::now();
-    accepted += slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, R, 1e9);
+    accepted += nav::testing::NoisyUpdate(slam, i, rng);
     t_upd.push_back(Ms(t0));
     t0 = Clock::now();
     slam.Predict(0.05, 0.05);
@@ -197,8 +178,8 @@ Status RunEkf(const EkfArgs& a) {
   P.noalias() -= K * (S * K.transpose());
   const double dense_ms = Ms(t0);
   const Eigen::MatrixXd& Pj = P;
-  OM_ASSIGN_OR_RETURN(const double local_full_ms, LocalUpdateMs(a, 0, R));
-  OM_ASSIGN_OR_RETURN(const double local_compressed_ms, LocalUpdateMs(a, a.active, R));
+  OM_ASSIGN_OR_RETURN(const double local_full_ms, LocalUpdateMs(a, 0));
+  OM_ASSIGN_OR_RETURN(const double local_compressed_ms, LocalUpdateMs(a, a.active));
   const nlohmann::json j = {{"benchmark", "ekf"},
                             {"landmarks", a.landmarks},
                             {"state_size", n},

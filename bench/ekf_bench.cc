@@ -1,42 +1,29 @@
 // Google Benchmark of one EKF update (Eq. 2, Joseph form) and one prediction
 // on a state of Arg reference scans (state size 3 + 3 Arg), built as
-// `omnimerge bench ekf --landmarks N --json` builds it (the figure recorded in
+// `omnimerge bench ekf --landmarks N --json` builds it (the same workload,
+// nav/slam/testing/ekf_workload.h; the figure recorded in
 // docs/BENCHMARKS.md); for profiling the O(n^2) covariance update. And updates
 // of the references around a point moving back along the path, full (Arg 0)
 // and compressed (Arg = active references; the pending terms' full updates
 // included), as `bench ekf` reports them in `local_update_ms`.
 #include <benchmark/benchmark.h>
 
-#include <Eigen/Core>
 #include <random>
 
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/testing/ekf_workload.h"
 
 namespace omnimerge::nav {
 namespace {
 
-EkfSlam MakeState(int landmarks, int active = 0) {
-  EkfSlamOptions o;
-  o.active_max_references = active;
-  auto slam = EkfSlam::Create(o);
-  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
-  for (int i = 0; i < landmarks; ++i) {
-    slam->Predict(0.1, 0.1005);
-    slam->AppendLandmark(Pose2{0.5, 0.1, 0.02}, R, ReferenceScan{});
-  }
-  return std::move(*slam);
-}
+EkfSlam MakeState(int landmarks, int active = 0) { return std::move(*testing::StraightPathFilter(landmarks, active)); }
 
 void BM_EkfUpdate(benchmark::State& state) {
   const int landmarks = static_cast<int>(state.range(0));
   EkfSlam slam = MakeState(landmarks);
   std::mt19937 rng(3);
-  std::normal_distribution<double> N(0, 0.01);
-  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
   for (auto _ : state) {
-    const int i = static_cast<int>(rng() % landmarks);
-    const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
-    benchmark::DoNotOptimize(slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, R, 1e9));
+    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, static_cast<int>(rng() % landmarks), rng));
     state.PauseTiming();
     slam.Predict(0.05, 0.05);  // keeps the covariance from collapsing
     state.ResumeTiming();
@@ -49,14 +36,9 @@ void BM_EkfLocalUpdate(benchmark::State& state) {
   const int landmarks = 1000;
   EkfSlam slam = MakeState(landmarks, static_cast<int>(state.range(0)));
   std::mt19937 rng(4);
-  std::normal_distribution<double> N(0, 0.01);
-  const Eigen::Matrix3d R = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
   int k = 0;
   for (auto _ : state) {
-    const int back = (k++ / 4 + static_cast<int>(rng() % 3)) % landmarks;  // wraps on long runs
-    const int i = landmarks - 1 - back;
-    const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
-    benchmark::DoNotOptimize(slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, R, 1e9));
+    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, testing::LocalReference(landmarks, k++, rng), rng));
     slam.Predict(0.05, 0.05);
   }
 }
