@@ -2,6 +2,7 @@
 // errors with non-zero exit codes.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "app/exec_for_tests.h"
@@ -53,6 +54,31 @@ TEST(Cli, LogInfoReadsRealCarmenLog) {
                "/data/laser/urg04lx-demo.carmen.log");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"messages\": 278"), std::string::npos) << r.out;
+}
+
+// The benchmarks' JSON (docs/BENCHMARKS.md) on small inputs: the fields the
+// figures are read from, and bad arguments refused in one line.
+TEST(Cli, BenchEkfAndPsmPrintTheirJson) {
+  Outcome e = Exec("bench ekf --landmarks 60 --updates 5 --active 10");
+  ASSERT_EQ(e.code, 0) << e.out;
+  const nlohmann::json j = nlohmann::json::parse(e.out);
+  EXPECT_EQ(j.at("state_size"), 3 + 3 * 60);
+  EXPECT_EQ(j.at("accepted"), 5);  // every update passes the benchmark's 1e9 gate
+  for (const char* k : {"update_ms", "predict_ms", "local_update_ms", "compressed_local_update_ms"}) {
+    EXPECT_GT(j.at(k).get<double>(), 0) << k;
+  }
+  Outcome p = Exec("bench psm --pairs 10");
+  ASSERT_EQ(p.code, 0) << p.out;
+  const nlohmann::json q = nlohmann::json::parse(p.out);
+  for (const char* beams : {"682_beams", "1364_beams"}) {
+    const double rate = q.at(beams).at("success_rate");
+    EXPECT_GE(rate, 0.0) << beams;
+    EXPECT_LE(rate, 1.0) << beams;
+    EXPECT_GT(q.at(beams).at("ms_per_match").get<double>(), 0) << beams;
+  }
+  Outcome bad = Exec("bench ekf --landmarks 0");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("--landmarks"), std::string::npos) << bad.out;
 }
 
 }  // namespace
