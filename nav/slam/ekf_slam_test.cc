@@ -495,15 +495,18 @@ TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
                              : slam->landmark_pose(0).Between(slam->landmark_pose(k));
     slam->AddLoopClosureCandidate(0, k, X_R0Rk);
     slam->AddLoopClosureCandidate(1000, k, X_R0Rk);  // no such reference: an answer, no crash
+    slam->AddLoopClosureCandidate(0, k, Pose2{std::nan(""), 0, 0});  // nor a NaN pose
     std::mt19937 rng(3);
     LaserScan f = testing::CastScan(room, d.truth.back(), testing::UrgFront(), rng);
     LaserScan r = testing::CastScan(room, d.truth.back(), testing::UrgRear(), rng);
     f.stamp = r.stamp = Time::FromSeconds(1e4);
     slam->AddScan("laser_front", f);
     slam->AddScan("laser_rear", r);
-    ASSERT_EQ(slam->loop_closures().size(), 2u);
-    EXPECT_FALSE(slam->loop_closures()[1].accepted);
-    EXPECT_FALSE(slam->loop_closures()[1].why.empty());
+    ASSERT_EQ(slam->loop_closures().size(), 3u);
+    for (const int bad : {1, 2}) {
+      EXPECT_FALSE(slam->loop_closures()[bad].accepted);
+      EXPECT_FALSE(slam->loop_closures()[bad].why.empty());
+    }
     const LoopClosureAttempt& a = slam->loop_closures()[0];
     const bool landed = a.accepted && slam->observations().back().reference == 0 &&
                         TranslationDistance(slam->observations().back().X_RB, X_R0B) < 0.03 &&
