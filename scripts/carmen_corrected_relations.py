@@ -10,12 +10,15 @@
 #     pair first, then loop pairs (at least 100 scans apart, within 2 m and
 #     0.8 rad; every 5th scan, every 7th partner).
 #   optional biases (systematic odometry error, as real wheels have): every
-#   step's translation multiplied by trans_scale and its turn by rot_scale.
-# usage: carmen_corrected_relations.py in.clf out_noisy.clf out.relations seed [trans_scale rot_scale]
+#   step's translation multiplied by trans_scale and its turn by rot_scale;
+#   optional noise_scale multiplies the three noise sigmas (the stress inputs
+#   of docs/slam.md use 2 and 3).
+# usage: carmen_corrected_relations.py in.clf out_noisy.clf out.relations seed [trans_scale rot_scale [noise_scale]]
 import sys, math, random
 inp, outp, relp, seed = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
 trans_scale = float(sys.argv[5]) if len(sys.argv) > 5 else 1.0
 rot_scale = float(sys.argv[6]) if len(sys.argv) > 6 else 1.0
+K = float(sys.argv[7]) if len(sys.argv) > 7 else 1.0
 rng = random.Random(seed)
 def norm(a): return (a+math.pi)%(2*math.pi)-math.pi
 def between(a,b):
@@ -32,7 +35,7 @@ for l in lines:
         else:
             u=between(prev,p); d=math.hypot(u[0],u[1])
             # 5 % of the distance and 10 % of the turn (1 sigma), plus 1 cm / 0.5 deg
-            u=(trans_scale*u[0]+rng.gauss(0,0.05*d+0.01), trans_scale*u[1]+rng.gauss(0,0.02*d+0.005), rot_scale*u[2]+rng.gauss(0,0.1*abs(u[2])+0.01))
+            u=(trans_scale*u[0]+rng.gauss(0,K*(0.05*d+0.01)), trans_scale*u[1]+rng.gauss(0,K*(0.02*d+0.005)), rot_scale*u[2]+rng.gauss(0,K*(0.1*abs(u[2])+0.01)))
             noisy=compose(noisy,u)
         prev=p
         f[n+2:n+5]=['%.6f'%v for v in noisy]; f[n+5:n+8]=['%.6f'%v for v in noisy]
