@@ -475,7 +475,10 @@ TEST(EkfSlam, CompressedUpdatesMakeTheFullFiltersMap) {
 // nothing re-observed near the start is accepted. Started from the caller's
 // pose of the newest reference in reference 0's frame (the truth, 5 cm and
 // 2 degrees off, as a validating match is), PSM lands on the true pose;
-// started from the state's relative pose (1.3 m off), it does not.
+// started from the state's relative pose (2.1 m off), it lands elsewhere and
+// the filter, which gates caller-supplied closures only by PSM, would take
+// it. (How far the update then moves the state is the covariances' matter;
+// here the kidnap's covariance denies it, and the state moves little.)
 TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
   const PolygonRoom room = LoopRoom();
   for (const bool from_caller : {true, false}) {
@@ -508,9 +511,13 @@ TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
       EXPECT_FALSE(slam->loop_closures()[bad].why.empty());
     }
     const LoopClosureAttempt& a = slam->loop_closures()[0];
-    const bool landed = a.accepted && slam->observations().back().reference == 0 &&
-                        TranslationDistance(slam->observations().back().X_RB, X_R0B) < 0.03 &&
-                        RotationDistance(slam->observations().back().X_RB, X_R0B) < 0.01;
+    bool landed = false;
+    for (const ScanObservation& o : slam->observations()) {
+      if (a.accepted && o.node == a.node && o.reference == 0) {
+        landed = TranslationDistance(o.X_RB, X_R0B) < 0.03 && RotationDistance(o.X_RB, X_R0B) < 0.01;
+        break;
+      }
+    }
     EXPECT_EQ(landed, from_caller) << (a.accepted ? "accepted" : a.why);
   }
 }
