@@ -476,7 +476,7 @@ TEST(EkfSlam, CompressedUpdatesMakeTheFullFiltersMap) {
 // pose of the newest reference in reference 0's frame (the truth, 5 cm and
 // 2 degrees off, as a validating match is), PSM lands on the true pose;
 // started from the state's relative pose (2.1 m off), it lands elsewhere and
-// the filter, which gates caller-supplied closures only by PSM, would take
+// the filter, which gates caller-supplied closures only by PSM, takes
 // it. (How far the update then moves the state is the covariances' matter;
 // here the kidnap's covariance denies it, and the state moves little.)
 TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
