@@ -4,6 +4,7 @@
 // Kümmerle et al. 2009 relations metric of that trajectory.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -35,6 +36,7 @@ struct SlamArgs {
 struct SlamRun {
   std::unique_ptr<nav::EkfSlam> slam;
   std::vector<nav::TimedPose> poses;
+  std::vector<std::pair<int, int>> loops;  // node pairs the back end closed a loop between (the picture's)
   nlohmann::json info;
 };
 
@@ -55,6 +57,10 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
   run.poses = run.slam->MapTrajectory();
+  for (const nav::LoopClosureAttempt& c : run.slam->loop_closures()) {
+    const int taken = c.accepted ? run.slam->references()[c.reference].node : -1;
+    if (taken >= 0) run.loops.emplace_back(taken, c.node);
+  }
   const nav::EkfSlamStats& st = run.slam->stats();
   run.info = {{"backend", a.backend},
               {"scans", st.scans},
@@ -87,6 +93,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), g.loop_edges,
                  g.rounds);
     run.poses = g.poses;
+    run.loops = g.loop_pairs;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
         {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed},
@@ -99,7 +106,9 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
 }
 
 // Map picture: every reference scan's points at the trajectory's pose of the
-// scan it was taken at, the trajectory in red.
+// scan it was taken at, the trajectory in red, the loop closures the back end
+// kept in green (EKF: its accepted place closures; graph: its loop edges), a
+// scale bar and a legend.
 Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   std::vector<Point2> pts;
   for (const nav::ReferenceScan& r : run.slam->references()) {
@@ -114,20 +123,48 @@ Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   };
   for (const auto& p : pts) grow(p);
   for (const auto& p : run.poses) grow({p.pose.x, p.pose.y});
-  const double res = std::max(0.05, std::max(x1 - x0, y1 - y0) / 3000);
-  const int w = static_cast<int>((x1 - x0) / res) + 21, h = static_cast<int>((y1 - y0) / res) + 21;
+  const double res = std::max(0.02, std::max(x1 - x0, y1 - y0) / 3000);  // m per pixel
+  const int map_w = static_cast<int>((x1 - x0) / res) + 21, map_h = static_cast<int>((y1 - y0) / res) + 21;
+  // Scale bar (1, 2 or 5 times a power of ten metres, at most a quarter of
+  // the map's width) and legend, on a strip below the map.
+  double bar_m = 0.1;
+  for (const double m : {0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0}) {
+    if (m / res <= 0.25 * map_w) bar_m = m;
+  }
+  const int bar_px = static_cast<int>(bar_m / res);
+  const int nodes = static_cast<int>(run.poses.size());
+  char bar_text[32];
+  std::snprintf(bar_text, sizeof(bar_text), "%g m", bar_m);
+  const std::string legend = std::string(bar_text) + " | red: trajectory (" + std::to_string(nodes) +
+                             " scans) | green: " + std::to_string(run.loops.size()) + " loop closures (" +
+                             run.info.value("backend", "") + ")";
+  const double font = std::clamp(map_w / 1500.0, 0.4, 1.2);  // legible on large maps too
+  const int strip = static_cast<int>(30 * font) + 8;         // px below the map
+  int baseline = 0;
+  const cv::Size text = cv::getTextSize(legend, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
+  const int w = std::max(map_w, 10 + bar_px + 8 + text.width + 10), h = map_h + strip;
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
   auto px = [&](double x, double y) {
     return cv::Point(static_cast<int>((x - x0) / res) + 10, static_cast<int>((y1 - y) / res) + 10);
   };
   for (const auto& p : pts) {
     const cv::Point q = px(p.x, p.y);
-    if (q.x >= 0 && q.y >= 0 && q.x < w && q.y < h) img.at<cv::Vec3b>(q) = cv::Vec3b(0, 0, 0);
+    if (q.x >= 0 && q.y >= 0 && q.x < w && q.y < map_h) img.at<cv::Vec3b>(q) = cv::Vec3b(0, 0, 0);
   }
-  for (size_t i = 1; i < run.poses.size(); ++i) {
+  for (const auto& [a, b] : run.loops) {
+    if (a < 0 || b < 0 || a >= nodes || b >= nodes) continue;
+    const cv::Point pb = px(run.poses[b].pose.x, run.poses[b].pose.y);
+    cv::line(img, px(run.poses[a].pose.x, run.poses[a].pose.y), pb, cv::Scalar(40, 170, 40), 1, cv::LINE_AA);
+    cv::circle(img, pb, 2, cv::Scalar(40, 170, 40), cv::FILLED, cv::LINE_AA);
+  }
+  for (int i = 1; i < nodes; ++i) {  // on top of the loops
     cv::line(img, px(run.poses[i - 1].pose.x, run.poses[i - 1].pose.y),
              px(run.poses[i].pose.x, run.poses[i].pose.y), cv::Scalar(40, 40, 220), 1, cv::LINE_AA);
   }
+  const int y_bar = h - strip / 2;
+  cv::line(img, cv::Point(10, y_bar), cv::Point(10 + bar_px, y_bar), cv::Scalar(0, 0, 0), 2);
+  cv::putText(img, legend, cv::Point(10 + bar_px + 8, y_bar + text.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   std::vector<uint8_t> png;
   if (!cv::imencode(".png", img, png)) return Internal("cannot encode the map PNG");
   return png;

@@ -203,6 +203,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   struct Robust {
     ceres::ResidualBlockId id;
     bool observation;
+    int a, b;  // nodes
   };
   std::vector<Robust> loops;  // every robust edge: loops and, optionally, observations
   auto add = [&](const PoseGraphInput::Edge& e, ceres::LossFunctionWrapper* wrapper = nullptr) {
@@ -222,7 +223,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
       loss = new ceres::HuberLoss(o.huber_sigma);
     }
     const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, loss, x[e.a].data(), x[e.b].data());
-    if (e.robust) loops.push_back({id, e.observation});
+    if (e.robust) loops.push_back({id, e.observation, e.a, e.b});
     return true;
   };
   for (const auto& e : in.edges) {
@@ -367,8 +368,10 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
   }
-  res.loop_edges = static_cast<int>(
-      std::count_if(loops.begin(), loops.end(), [](const Robust& l) { return !l.observation; }));
+  for (const Robust& l : loops) {
+    if (!l.observation) res.loop_pairs.emplace_back(std::min(l.a, l.b), std::max(l.a, l.b));
+  }
+  res.loop_edges = static_cast<int>(res.loop_pairs.size());
   res.final_cost = summary.final_cost;
   for (int i = 0; i < n; ++i) res.poses.push_back({in.stamps_s[i], {x[i][0], x[i][1], NormalizeAngle(x[i][2])}});
   return res;

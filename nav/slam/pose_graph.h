@@ -71,6 +71,7 @@
 // Needs EkfSlamOptions::keep_scans.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "nav/slam/ekf_slam.h"
@@ -154,6 +155,7 @@ struct PoseGraphResult {
   int step_edges = 0;             // consecutive edges from scan matching
   int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h)
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
+  std::vector<std::pair<int, int>> loop_pairs;  // nodes (older, newer) of those loop_edges
   int loop_edges_removed = 0;     // dropped as outliers
   int observation_edges_removed = 0;  // robust observation edges dropped as outliers
   int loop_candidates = 0;        // node pairs tried

@@ -145,6 +145,9 @@ TEST(PoseGraph, WrongLoopEdgeIsRemovedAndTheRightOneKept) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r->loop_edges_removed, 1);
   EXPECT_EQ(r->loop_edges, 1);
+  // The kept one is the true loop, reported by its nodes (older first).
+  ASSERT_EQ(r->loop_pairs.size(), 1u);
+  EXPECT_EQ(r->loop_pairs[0], std::make_pair(0, n - 1));
   for (int k = 0; k < n; ++k) {
     EXPECT_LE(TranslationDistance(r->poses[k].pose, c.truth[k]), NodeBound(c, k, loop_cov)) << "node " << k;
   }
