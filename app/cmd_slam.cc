@@ -88,7 +88,10 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     spdlog::info("EKF done in {:.1f} s ({} scans, {} reference scans); pose graph (steps, loop search) ...",
                  ekf_s, run.slam->nodes().size(), run.slam->landmarks());
     const auto t1 = std::chrono::steady_clock::now();
-    OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g, nav::OptimizePoseGraph(*run.slam, go));
+    OM_ASSIGN_OR_RETURN(nav::PoseGraphResult g,
+                        nav::OptimizePoseGraph(*run.slam, go, [](const std::string& line) {
+                          spdlog::info("pose graph: {}", line);
+                        }));
     spdlog::info("pose graph done in {:.1f} s: {} loop edges kept, {} rounds",
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), g.loop_edges,
                  g.rounds);

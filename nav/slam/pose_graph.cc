@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <set>
+#include <string>
 #include <tuple>
 
 namespace omnimerge::nav {
@@ -185,7 +187,8 @@ Status PoseGraphOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o) {
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
+                                      const PoseGraphProgress& progress) {
   OM_RETURN_IF_ERROR(o.Validate());
   const int n = static_cast<int>(in.initial.size());
   if (n == 0) return FailedPrecondition("pose graph: no nodes");
@@ -241,6 +244,18 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   res.rounds = 1;
+  // One progress line per stage; `solved`: with the solve that ended it.
+  const auto report = [&](const std::string& stage, bool solved) {
+    if (!progress) return;
+    char buf[96] = "";
+    if (solved) {
+      std::snprintf(buf, sizeof(buf), "; solved: cost %.4g, %d iterations, %.1f s", summary.final_cost,
+                    static_cast<int>(summary.iterations.size()), summary.total_time_in_seconds);
+    }
+    progress(stage + buf);
+  };
+  report("initial solve: " + std::to_string(n) + " nodes, " + std::to_string(problem.NumResidualBlocks()) + " edges",
+         true);
   const ScanStepMatcher matcher(o.steps);
   std::set<std::pair<int, int>> tried;
   auto pose = [&](int i) { return Pose2{x[i][0], x[i][1], x[i][2]}; };
@@ -271,6 +286,9 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
       ceres::Solve(so, &problem, &summary);
       ++res.rounds;
     }
+    report("place search: " + std::to_string(res.place_matches) + " matches, " + std::to_string(res.place_loops) +
+               " kept as loops",
+           !place_losses.empty());
   }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
     // Which pairs to match depends only on the poses, so the matches run in
@@ -342,6 +360,9 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
       ceres::Solve(so, &problem, &summary);
       ++res.rounds;
     }
+    report("loop round " + std::to_string(round) + ": " + std::to_string(jobs.size()) + " pairs matched, " +
+               std::to_string(added) + " new loop edges",
+           added > 0);
     make_place_edges_robust();
     if (added == 0) break;
   }
@@ -367,6 +388,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     if (removed == 0) break;
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
+    report("outlier pass " + std::to_string(pass + 1) + ": " + std::to_string(removed) + " edges removed", true);
   }
   for (const Robust& l : loops) {
     if (!l.observation) res.loop_pairs.emplace_back(std::min(l.a, l.b), std::max(l.a, l.b));
@@ -377,7 +399,8 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   return res;
 }
 
-Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& o) {
+Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& o,
+                                          const PoseGraphProgress& progress) {
   OM_RETURN_IF_ERROR(o.Validate());
   const auto& nodes = slam.nodes();
   if (nodes.empty()) return FailedPrecondition("pose graph: the SLAM run has no scans");
@@ -422,7 +445,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
       ++observations;
     }
   }
-  OM_ASSIGN_OR_RETURN(PoseGraphResult res, OptimizeGraph(in, o));
+  OM_ASSIGN_OR_RETURN(PoseGraphResult res, OptimizeGraph(in, o, progress));
   res.odometry_edges = odometry;
   res.step_edges = steps;
   res.bridged_steps = bridged;

@@ -71,6 +71,8 @@
 // Needs EkfSlamOptions::keep_scans.
 #pragma once
 
+#include <functional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -166,8 +168,13 @@ struct PoseGraphResult {
   double final_cost = 0;
 };
 
+// Progress of a long optimisation: called with one line after each stage
+// (the initial solve, the place search, each loop round, each outlier pass).
+using PoseGraphProgress = std::function<void(const std::string& line)>;
+
 // Errors: invalid options, an EKF run with no nodes.
-Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& options = {});
+Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOptions& options = {},
+                                          const PoseGraphProgress& progress = nullptr);
 
 // The graph over plain inputs (what OptimizePoseGraph builds from an EkfSlam;
 // exposed for tests): per node a stamp, an initial pose, an optional scan;
@@ -187,6 +194,7 @@ struct PoseGraphInput {
   };
   std::vector<Edge> edges;
 };
-Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& input, const PoseGraphOptions& options);
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& input, const PoseGraphOptions& options,
+                                      const PoseGraphProgress& progress = nullptr);
 
 }  // namespace omnimerge::nav

@@ -232,9 +232,16 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   PoseGraphOptions one, four;
   one.threads = 1;
   four.threads = 4;
+  // Four threads, with a progress listener: neither changes a byte. The
+  // listener hears every stage in order.
+  std::vector<std::string> lines;
   auto a = OptimizeGraph(r.input, one);
-  auto b = OptimizeGraph(r.input, four);
+  auto b = OptimizeGraph(r.input, four, [&](const std::string& line) { lines.push_back(line); });
   ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_GE(lines.size(), 3u);
+  EXPECT_EQ(lines[0].rfind("initial solve: ", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[1].rfind("place search: ", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("loop round 1: ", 0), 0u) << lines[2];
   ASSERT_GE(a->place_loops + a->loop_edges, 2) << "the run must have searched and found loops";
   EXPECT_EQ(a->loop_edges, b->loop_edges);
   EXPECT_EQ(a->place_loops, b->place_loops);
