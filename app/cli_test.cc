@@ -2,8 +2,15 @@
 // errors with non-zero exit codes.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "app/exec_for_tests.h"
 
@@ -79,6 +86,73 @@ TEST(Cli, BenchEkfAndPsmPrintTheirJson) {
   Outcome bad = Exec("bench ekf --landmarks 0");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.out.find("--landmarks"), std::string::npos) << bad.out;
+}
+
+// `slam` writes its three files (docs/slam.md, Formats) on the real URG-04LX
+// log, for both back ends; `eval relations` on relations cut from the
+// trajectory `slam` wrote gives zero error (the same run, the same bytes,
+// up to the file's 6 decimals); bad arguments are one-line errors.
+TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
+  const std::string log = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
+  for (const std::string backend : {"graph", "ekf"}) {
+    SCOPED_TRACE(backend);
+    const std::string dir = testing::TempDir() + "/cli_slam_" + backend;
+    Outcome r = Exec("slam --log " + log + " --out " + dir + " --backend " + backend);
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream rj(dir + "/result.json");
+    const nlohmann::json j = nlohmann::json::parse(rj);
+    EXPECT_EQ(j.at("version"), 1);
+    EXPECT_EQ(j.at("backend"), backend);
+    // trajectory.txt: the header, then one pose per processed scan.
+    std::ifstream tf(dir + "/trajectory.txt");
+    std::string line;
+    ASSERT_TRUE(std::getline(tf, line));
+    EXPECT_EQ(line, "# omnimerge-trajectory 1");
+    std::vector<std::vector<double>> poses;  // stamp_s x_m y_m theta_rad
+    while (std::getline(tf, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ls(line);
+      std::vector<double> v(4);
+      ASSERT_TRUE(ls >> v[0] >> v[1] >> v[2] >> v[3]) << line;
+      poses.push_back(v);
+    }
+    EXPECT_EQ(static_cast<int64_t>(poses.size()), j.at("scans").get<int64_t>() - j.at("scans_ignored").get<int64_t>());
+    const cv::Mat map = cv::imread(dir + "/map.png");
+    ASSERT_FALSE(map.empty());
+    EXPECT_GT(map.cols, 100);
+    EXPECT_GT(map.rows, 100);
+    // Relations between scans 10 apart, from that trajectory (t1 t2 dx dy dz roll pitch yaw).
+    ASSERT_GT(poses.size(), 200u);
+    const std::string rel = dir + "/own.relations";
+    int written = 0;
+    {
+      std::ofstream out(rel);
+      for (size_t a = 0; a + 10 < poses.size(); a += 20) {
+        const std::vector<double>&p = poses[a], &q = poses[a + 10];
+        const double c = std::cos(p[3]), s = std::sin(p[3]), dx = q[1] - p[1], dy = q[2] - p[2];
+        char buf[160];
+        std::snprintf(buf, sizeof(buf), "%.6f %.6f %.6f %.6f 0 0 0 %.6f\n", p[0], q[0], c * dx + s * dy,
+                      -s * dx + c * dy, std::remainder(q[3] - p[3], 2 * std::numbers::pi));
+        out << buf;
+        ++written;
+      }
+    }
+    Outcome e = Exec("eval relations --log " + log + " --relations " + rel + " --backend " + backend);
+    ASSERT_EQ(e.code, 0) << e.out;
+    const nlohmann::json m = nlohmann::json::parse(e.out.substr(e.out.find('{')));
+    EXPECT_EQ(m.at("relations"), written);
+    EXPECT_EQ(m.at("skipped"), 0);
+    EXPECT_LT(m.at("translational_error_mean").get<double>(), 1e-5);
+    EXPECT_LT(m.at("rotational_error_mean_deg").get<double>(), 1e-3);
+    for (const char* k : {"translational_error_std", "rotational_error_std_deg"}) EXPECT_TRUE(m.contains(k)) << k;
+  }
+  for (const std::string& bad : {"slam --log /nonexistent.clf --out " + testing::TempDir() + "/x",
+                                "slam --log " + log + " --out " + testing::TempDir() + "/x --backend magic",
+                                "eval relations --log " + log + " --relations /nonexistent.relations"}) {
+    Outcome r = Exec(bad);
+    EXPECT_NE(r.code, 0) << bad;
+    EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << bad << " printed:\n" << r.out;
+  }
 }
 
 }  // namespace
