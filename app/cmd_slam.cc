@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -40,6 +41,31 @@ struct SlamRun {
   nlohmann::json info;
 };
 
+// The EKF's loop closures for the picture: its accepted place and
+// caller-supplied closures, and its re-observations of references taken at
+// least kLoopPathM of travel (along `poses`) before the observing scan (the
+// covariance-gated search closes most loops that way). Node pairs, older
+// first, each once.
+constexpr double kLoopPathM = 10.0;  // m, the place search's own minimum (nav/slam/place_match.h)
+std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam, const std::vector<nav::TimedPose>& poses) {
+  const int n = static_cast<int>(poses.size());
+  std::vector<double> path(n, 0);  // m travelled at each scan
+  for (int i = 1; i < n; ++i) path[i] = path[i - 1] + TranslationDistance(poses[i - 1].pose, poses[i].pose);
+  std::set<std::pair<int, int>> pairs;
+  const auto add = [&](int reference, int node) {
+    const int taken = slam.references()[reference].node;
+    if (taken >= 0 && taken < n && node >= 0 && node < n && taken != node) pairs.emplace(std::min(taken, node), std::max(taken, node));
+  };
+  for (const nav::LoopClosureAttempt& c : slam.loop_closures()) {
+    if (c.accepted) add(c.reference, c.node);
+  }
+  for (const nav::ScanObservation& o : slam.observations()) {
+    const int taken = slam.references()[o.reference].node;
+    if (taken >= 0 && taken < n && o.node < n && path[o.node] - path[taken] >= kLoopPathM) add(o.reference, o.node);
+  }
+  return {pairs.begin(), pairs.end()};
+}
+
 Result<SlamRun> RunSlam(const SlamArgs& a) {
   if (a.backend != "ekf" && a.backend != "graph" && a.backend != "scan") {
     return InvalidArgument("--backend must be ekf, graph or scan, got '" + a.backend + "'");
@@ -57,10 +83,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
   run.poses = run.slam->MapTrajectory();
-  for (const nav::LoopClosureAttempt& c : run.slam->loop_closures()) {
-    const int taken = c.accepted ? run.slam->references()[c.reference].node : -1;
-    if (taken >= 0) run.loops.emplace_back(taken, c.node);
-  }
+  run.loops = EkfLoopClosures(*run.slam, run.poses);
   const nav::EkfSlamStats& st = run.slam->stats();
   run.info = {{"backend", a.backend},
               {"scans", st.scans},
@@ -110,8 +133,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
 
 // Map picture: every reference scan's points at the trajectory's pose of the
 // scan it was taken at, the trajectory in red, the loop closures the back end
-// kept in green (EKF: its accepted place closures; graph: its loop edges), a
-// scale bar and a legend.
+// kept in green (EKF: EkfLoopClosures; graph: its loop edges), a scale bar
+// and a legend.
 Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   std::vector<Point2> pts;
   for (const nav::ReferenceScan& r : run.slam->references()) {
