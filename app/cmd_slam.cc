@@ -47,21 +47,26 @@ struct SlamRun {
 // covariance-gated search closes most loops that way). Node pairs, older
 // first, each once.
 constexpr double kLoopPathM = 10.0;  // m, the place search's own minimum (nav/slam/place_match.h)
-std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam, const std::vector<nav::TimedPose>& poses) {
+std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam,
+                                                 const std::vector<nav::TimedPose>& poses) {
   const int n = static_cast<int>(poses.size());
   std::vector<double> path(n, 0);  // m travelled at each scan
   for (int i = 1; i < n; ++i) path[i] = path[i - 1] + TranslationDistance(poses[i - 1].pose, poses[i].pose);
   std::set<std::pair<int, int>> pairs;
   const auto add = [&](int reference, int node) {
     const int taken = slam.references()[reference].node;
-    if (taken >= 0 && taken < n && node >= 0 && node < n && taken != node) pairs.emplace(std::min(taken, node), std::max(taken, node));
+    if (taken >= 0 && taken < n && node >= 0 && node < n && taken != node) {
+      pairs.emplace(std::min(taken, node), std::max(taken, node));
+    }
   };
   for (const nav::LoopClosureAttempt& c : slam.loop_closures()) {
     if (c.accepted) add(c.reference, c.node);
   }
   for (const nav::ScanObservation& o : slam.observations()) {
     const int taken = slam.references()[o.reference].node;
-    if (taken >= 0 && taken < n && o.node < n && path[o.node] - path[taken] >= kLoopPathM) add(o.reference, o.node);
+    if (taken >= 0 && taken < n && o.node < n && path[o.node] - path[taken] >= kLoopPathM) {
+      add(o.reference, o.node);
+    }
   }
   return {pairs.begin(), pairs.end()};
 }
