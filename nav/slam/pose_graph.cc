@@ -360,7 +360,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
       ceres::Solve(so, &problem, &summary);
       ++res.rounds;
     }
-    report("loop round " + std::to_string(round) + ": " + std::to_string(jobs.size()) + " pairs matched, " +
+    report("loop round " + std::to_string(round) + ": " + std::to_string(jobs.size()) + " pairs tried, " +
                std::to_string(added) + " new loop edges",
            added > 0);
     make_place_edges_robust();
