@@ -132,10 +132,11 @@ struct EkfArgs {
 Result<double> LocalUpdateMs(const EkfArgs& a, int active) {
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::testing::StraightPathFilter(a.landmarks, active));
   std::mt19937 rng(4);
+  std::normal_distribution<double> N(0, 0.01);
   const int count = std::max(a.updates, 4 * 3 * (a.active + 1));  // several full updates of the terms
   const auto t0 = Clock::now();
   for (int k = 0; k < count; ++k) {
-    nav::testing::NoisyUpdate(slam, nav::testing::LocalReference(a.landmarks, k, rng), rng);
+    nav::testing::NoisyUpdate(slam, nav::testing::LocalReference(a.landmarks, k, rng), rng, N);
     slam.Predict(0.05, 0.05);
   }
   // The pending terms applied to the whole covariance: part of the cost.
@@ -150,12 +151,13 @@ Status RunEkf(const EkfArgs& a) {
   const Eigen::Matrix3d R = nav::testing::BenchObservationCovariance();
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::testing::StraightPathFilter(a.landmarks));
   std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, 0.01);
   std::vector<double> t_upd, t_pred;
   int accepted = 0;
   for (int k = 0; k < a.updates; ++k) {
     const int i = static_cast<int>(rng() % a.landmarks);
     auto t0 = Clock::now();
-    accepted += nav::testing::NoisyUpdate(slam, i, rng);
+    accepted += nav::testing::NoisyUpdate(slam, i, rng, N);
     t_upd.push_back(Ms(t0));
     t0 = Clock::now();
     slam.Predict(0.05, 0.05);

@@ -22,8 +22,9 @@ void BM_EkfUpdate(benchmark::State& state) {
   const int landmarks = static_cast<int>(state.range(0));
   EkfSlam slam = MakeState(landmarks);
   std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, 0.01);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, static_cast<int>(rng() % landmarks), rng));
+    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, static_cast<int>(rng() % landmarks), rng, N));
     state.PauseTiming();
     slam.Predict(0.05, 0.05);  // keeps the covariance from collapsing
     state.ResumeTiming();
@@ -36,9 +37,10 @@ void BM_EkfLocalUpdate(benchmark::State& state) {
   const int landmarks = 1000;
   EkfSlam slam = MakeState(landmarks, static_cast<int>(state.range(0)));
   std::mt19937 rng(4);
+  std::normal_distribution<double> N(0, 0.01);
   int k = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, testing::LocalReference(landmarks, k++, rng), rng));
+    benchmark::DoNotOptimize(testing::NoisyUpdate(slam, testing::LocalReference(landmarks, k++, rng), rng, N));
     slam.Predict(0.05, 0.05);
   }
 }

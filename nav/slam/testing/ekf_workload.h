@@ -28,11 +28,11 @@ inline Result<EkfSlam> StraightPathFilter(int landmarks, int active = 0) {
   return slam;
 }
 
-// One update of reference i with its predicted pose plus 1 cm of seeded
-// noise per axis (accepted: the gate is 1e9); the prediction after it, which
+// One update of reference i with its predicted pose plus seeded noise per
+// axis from N (the caller's, so its cached draws carry over: 1 cm in the
+// benchmarks; accepted: the gate is 1e9); the prediction after it, which
 // keeps the covariance from collapsing, is the caller's.
-inline bool NoisyUpdate(EkfSlam& slam, int i, std::mt19937& rng) {
-  std::normal_distribution<double> N(0, 0.01);
+inline bool NoisyUpdate(EkfSlam& slam, int i, std::mt19937& rng, std::normal_distribution<double>& N) {
   const Pose2 z = slam.landmark_pose(i).Between(slam.robot_pose()).Inverse();
   return slam.Update(i, Pose2{z.x + N(rng), z.y + N(rng), z.theta}, BenchObservationCovariance(), 1e9);
 }
