@@ -182,6 +182,45 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_GT(e.graph.place_loops, 0);
 }
 
+TEST(SlamCorrectedLog, OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheStep) {
+  // Intel scans at 2460.49 s and 2464.64 s, a 1 m step, with the odometry the
+  // x3 stress draw of docs/slam.md gave it: 0.5 m short. PSM from that
+  // odometry ends outside its gate (0.52 m from it), so the odometry was wrong
+  // and the best match overall is the step (scan_odometry.h). No motion's
+  // match is 2 m off the true step (residual 0.046 m); the spread start
+  // 0.15 m to the side lands 3 cm off it (residual 0.012 m). The step must be
+  // within 0.1 m and 0.05 rad of the corrected poses' step: neither the
+  // 2 m alias (taken before spread starts counted here) nor the odometry
+  // (0.5 m off) is.
+  const Prepared p = Prepare("intel", 1);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/false);
+  ASSERT_TRUE(slam);
+  const auto& nodes = slam->nodes();
+  const auto node_at = [&](double t) {
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      if (std::abs(nodes[i].stamp.seconds() - t) < 1e-3) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  const int a = node_at(2460.49), b = node_at(2464.64);
+  ASSERT_GE(a, 0);
+  ASSERT_EQ(b, a + 1);
+  std::optional<Pose2> truth;
+  for (const Relation& r : p.relations) {
+    if (std::abs(r.t1 - 2460.49) < 1e-3 && std::abs(r.t2 - 2464.64) < 1e-3) truth = r.delta;
+  }
+  ASSERT_TRUE(truth);
+  const Pose2 odom{0.503, -0.001, -0.003};
+  ScanStepMatcher steps(LaserLogSlamOptions(/*for_pose_graph=*/true).steps);
+  const ScanStep s = steps.Step(*nodes[a].scan, *nodes[b].scan, odom, nodes[b].odom_cov);
+  std::printf("true step %.3f %.3f %.3f, taken %.3f %.3f %.3f (guess %d, residual %.4f m)\n", truth->x,
+              truth->y, truth->theta, s.X_PC.x, s.X_PC.y, s.X_PC.theta, s.guess, s.residual_m);
+  EXPECT_TRUE(s.matched);
+  EXPECT_TRUE(s.odometry_trusted);
+  EXPECT_LT(TranslationDistance(s.X_PC, *truth), 0.1);
+  EXPECT_LT(RotationDistance(s.X_PC, *truth), 0.05);
+}
+
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {
   // ACES, one scan per metre: the first revisit comes after 170 m and metres
   // of drift, in a corridor where PSM started 1 m along it fits as well. The

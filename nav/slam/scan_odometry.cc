@@ -136,8 +136,10 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
       const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
       if (g == 0) odometry_guess_in_gate = in_gate;
-      // A spread start's match outside the gate says nothing against the odometry.
-      if (!m.ok() || (g >= kBaseGuesses && !in_gate)) continue;
+      // A spread start's match outside the gate says nothing against the
+      // odometry, but it competes when the odometry's own start went astray
+      // (the `best` slot below is used only then).
+      if (!m.ok()) continue;
       ScanStep s = FromMatch(m);
       s.guess = g;
       std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;

@@ -18,7 +18,8 @@
 // |odometry translation|` or `odometry_gate_rad + odometry_gate_fraction *
 // |odometry rotation|` is refused, unless PSM started from the odometry
 // itself ended outside that gate too (then the odometry was wrong, as at the
-// MIT log's jumps, and the best match overall is kept). Reason: with 1 m between scans (the
+// MIT log's jumps, and the best match overall, the smallest residual from any
+// start, is kept). Reason: with 1 m between scans (the
 // subsampled Intel and ACES logs) a corridor matched as "no motion" overlaps
 // the previous scan more, and fits better, than the true 1 m step, which the
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
@@ -39,7 +40,14 @@
 // the gate), PSM also starts from 6 poses around it: turned by
 // +-(`spread_rotation_rad` + `spread_fraction` of the turn), and moved by
 // +-(`spread_translation_m` + `spread_fraction` of the step) along either
-// axis; their matches count only inside the gate. Short steps (dense logs)
+// axis; their matches outside the gate count only where the odometry's own
+// start ended outside it too, like the others. (Before, they did not count
+// there at all: on Intel with three times the noise, odometry 0.5 m short of a
+// 1 m step, PSM from no motion landed 2 m off the true step with a residual of
+// 0.046 m while a spread start landed 3 cm off it with 0.012 m, and the 2 m
+// one was taken; graph 0.0445 -> 0.0360 m, the 17 inputs of docs/slam.md
+// unchanged. Test: OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheStep.)
+// Short steps (dense logs)
 // are left alone: spreading them too made FR079 1.6x slower for nothing. Reason:
 // a big turn over a metre of travel (the subsampled logs) has a basin the
 // three guesses miss, and PSM from the true pose finds a residual half as
