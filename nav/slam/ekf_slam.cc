@@ -118,7 +118,7 @@ EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph) {
   // docs/BENCHMARKS.md the EKF took 250 s without, 28 / 19 / 12 / 15 s with
   // 10 / 20 / 40 / 80 references active.
   o.active_max_references = 40;
-  o.place_search = o.skip_step_reference = !for_pose_graph;
+  o.place_search = o.skip_step_reference = o.unique_loop_reobservations = !for_pose_graph;
   o.keep_scans = for_pose_graph;
   return o;
 }
@@ -526,13 +526,27 @@ void EkfSlam::AddLoopClosureCandidate(int reference, int current, const Pose2& X
   pending_loops_.push_back({reference, current, X_RjRc});
 }
 
+bool EkfSlam::HasRival(int r, const PolarScan& scan, const PsmMatch& m) const {
+  const auto match_from = [&](const Pose2& start) -> std::optional<ScanStep> {
+    const PsmMatch other = psm_.Match(refs_[r].scan, scan, start);
+    if (!other.ok()) return std::nullopt;
+    return StepFromMatch(other);
+  };
+  return !PlaceRivals(match_from, StepFromMatch(m), options_.place).empty();
+}
+
 bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
-                         std::string* why, int iterations, bool trust_measurement) {
+                         std::string* why, int iterations, bool trust_measurement, bool unique) {
   ++stats_.matches_tried;
   const PsmMatch m = psm_.Match(refs_[r].scan, scan, guess_RB);
   if (!m.ok()) {
     ++stats_.match_failures[PsmOutcomeName(m.outcome)];
     if (why) *why = m.why;
+    return false;
+  }
+  if (unique && HasRival(r, scan, m)) {
+    ++stats_.matches_ambiguous;
+    if (why) *why = "another pose fits about as well (an alias)";
     return false;
   }
   // z = pose of the reference in the robot frame = X_RB^-1.
@@ -575,7 +589,7 @@ void EkfSlam::PredictRelative(int r, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_x
 }
 
 bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
-                             const Eigen::Matrix2d& S_R, double gate) {
+                             const Eigen::Matrix2d& S_R, double gate, bool unique) {
   ++stats_.grid_searches;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (S_R + S_R.transpose()));
   const Eigen::Vector2d sd = es.eigenvalues().cwiseMax(0).cwiseSqrt() * options_.search_gate_sigma;
@@ -608,6 +622,10 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
     }
   }
   if (!best) return false;
+  if (unique && HasRival(r, scan, *best)) {
+    ++stats_.matches_ambiguous;
+    return false;
+  }
   const Pose2 z = best->X_RC.Inverse();
   const Eigen::Matrix3d J = InverseJacobian(best->X_RC);
   if (!Update(r, z, J * best->covariance * J.transpose(), gate)) {
@@ -699,9 +717,14 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
       Rr << c, -sn, sn, c;
       const Eigen::Matrix2d S_R = Rr * S * Rr.transpose();
       const double big = std::sqrt(std::max(S_R.eigenvalues().real().maxCoeff(), 0.0));
-      bool ok = TryObserve(i, scan, guess, options_.gate_chi2, nullptr);
+      // A loop whose gate admits an alias ambiguity_m away (header).
+      const double amb = options_.place.ambiguity_m;
+      const bool unique = options_.unique_loop_reobservations &&
+                          path_m_ - refs_[i].path_m >= options_.place.min_path_m &&
+                          amb * amb < options_.gate_chi2 * big * big;
+      bool ok = TryObserve(i, scan, guess, options_.gate_chi2, nullptr, 1, false, unique);
       if (!ok && options_.search_gate_sigma > 0 && big > options_.grid_sigma_threshold_m) {
-        ok = TryObserveGrid(i, scan, guess, S_R, options_.gate_chi2);
+        ok = TryObserveGrid(i, scan, guess, S_R, options_.gate_chi2, unique);
       }
       if (ok) {
         const Pose2 rel = landmark_pose(i).Between(robot_pose());

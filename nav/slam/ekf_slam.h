@@ -47,6 +47,19 @@
 // chi-square (`gate_chi2`), the filter's own consistency check. (From far
 // starts PSM also converges to aliases, e.g. further along a corridor; they
 // overlap less than the true pose, and the wide gate alone would let them in.)
+// Unique loop re-observations (`unique_loop_reobservations`): a candidate
+// at least `place.min_path_m` of path back (a loop) whose gate admits a pose
+// `place.ambiguity_m` away (ambiguity_m^2 < gate_chi2 * largest eigenvalue
+// of S_xy) is refused when its match has a rival (nav/slam/place_match.h:
+// PSM started ambiguity_m off in any of 4 directions fits another pose about
+// as well): there the gate cannot tell the place from a corridor's alias,
+// and an EKF cannot take a wrong update back. Reason: on ACES (script draw
+// 3) the robot, 8.6 m off after a loop, re-observed five references taken
+// 9.5 m further along the same corridor; the filter took them and then the
+// true closure at the start, which pulled those five references on top of
+// each other (EKF 0.091 -> 0.050 m with the check; the other 16 inputs of
+// docs/slam.md within -2.1 / +1.0 mm). Off under the pose graph, whose
+// observation edges are robust anyway (there Intel draw 4 lost 2.9 mm).
 //
 // Prediction from scan matching (`scan_prediction`): when on, wheel odometry
 // only seeds the guesses and the prediction is the scan-matched step between
@@ -194,6 +207,9 @@ struct EkfSlamOptions {
   int place_min_hits = 2;              // ... at least this many must land where it predicts ...
   int place_margin = 2;                // ... and this many more than for any rival
   int place_iterations = 10;           // iterated-EKF passes of a place closure (1 = plain EKF)
+  bool unique_loop_reobservations = false;  // a loop re-observation the gate cannot tell from its
+                                       // aliases must have none (see above; on in LaserLogSlamOptions
+                                       // for the EKF alone)
 
   Status Validate() const;
   template <typename V>
@@ -227,6 +243,7 @@ struct EkfSlamOptions {
     v("place_min_hits", place_min_hits, "references");
     v("place_margin", place_margin, "references");
     v("place_iterations", place_iterations, "passes");
+    v("unique_loop_reobservations", unique_loop_reobservations, "bool");
   }
 };
 
@@ -235,9 +252,11 @@ struct EkfSlamOptions {
 // rad per step), observation floors 0.01 m and 0.004 rad (re-observations of
 // nearby references are correlated; the default floors made the filter
 // overconfident and gate out true loop closures), three matches per scan;
-// compressed updates with at most 40 references active; the place search and
-// skip_step_reference. `for_pose_graph`: the EKF that feeds the pose graph
-// keeps its scans and runs neither: the graph has its own place search, which
+// compressed updates with at most 40 references active; the place search,
+// skip_step_reference and unique_loop_reobservations. `for_pose_graph`: the
+// EKF that feeds the pose graph keeps its scans and runs none of the three
+// (the graph's observation edges are robust; with the uniqueness check Intel
+// draw 4 lost 2.9 mm there): the graph has its own place search, which
 // checks a match against the nodes on both sides (the EKF's closures as
 // observation edges made ACES draw 3 0.043 -> 0.048 m), and its robust
 // observation edges use the newest reference's match as a second opinion on
@@ -281,6 +300,7 @@ struct LoopClosureAttempt {
 struct EkfSlamStats {
   int64_t scans = 0, scans_ignored = 0, odometry = 0;
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
+  int64_t matches_ambiguous = 0;  // loop re-observations refused for a rival (unique_loop_reobservations)
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
@@ -354,12 +374,15 @@ class EkfSlam : public SensorSink {
  private:
   explicit EkfSlam(const EkfSlamOptions& options);
   void Reserve(int n);
+  // `unique`: refused when the match has a rival (unique_loop_reobservations).
   bool TryObserve(int reference, const PolarScan& scan, const Pose2& guess_RB, double gate,
-                  std::string* why, int iterations = 1, bool trust_measurement = false);
+                  std::string* why, int iterations = 1, bool trust_measurement = false, bool unique = false);
   // TryObserve from a grid of starts around the guess (the predicted
   // position's covariance S_xy in the reference frame).
   bool TryObserveGrid(int reference, const PolarScan& scan, const Pose2& guess_RB,
-                      const Eigen::Matrix2d& S_xy_R, double gate);
+                      const Eigen::Matrix2d& S_xy_R, double gate, bool unique);
+  // Whether PSM finds a rival of `m` (scan in reference r's frame).
+  bool HasRival(int reference, const PolarScan& scan, const PsmMatch& m) const;
   // Predicted relative position of reference i and its covariance (robot
   // frame); `upper_bound`: for a passive reference, a bound of the covariance.
   void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy,

@@ -584,5 +584,70 @@ TEST(EkfSlam, ReobservationIsGatedByTheCovarianceNotAFixedRadius) {
   EXPECT_GT(fixed, 1.0);
 }
 
+// Drives 13 m along a corridor with a door recess every metre (exact wheel
+// odometry), then 7 m back in one step that the odometry gets one door period
+// short, with a covariance that says the position is that uncertain (0.8 m
+// along the corridor). Returns the error along the corridor after the scan
+// there and the filter's standard deviation of it.
+struct AliasResult {
+  double error_m = 0, sigma_m = 0;
+  int64_t ambiguous = 0;
+};
+AliasResult ReobserveInADoorCorridor(const EkfSlamOptions& o) {
+  const PolygonRoom room = testing::DoorCorridor(1.0);
+  auto slam = EkfSlam::Create(o);
+  EXPECT_TRUE(slam.ok());
+  std::mt19937 rng(5);
+  const Pose2 X_WM{-16, 0, 0};  // the map frame: the first scan's pose
+  Pose2 truth = X_WM, odo;
+  int64_t t_ns = 0;
+  auto move = [&](double wheels_m, double true_m) {
+    odo = odo * Pose2{wheels_m, 0, 0};
+    truth = truth * Pose2{true_m, 0, 0};
+    t_ns += 100'000'000;
+    slam->AddOdometry({Time::FromNanoseconds(t_ns), wheels_m, wheels_m, odo});
+  };
+  auto scan = [&] {
+    LaserScan f = testing::CastScan(room, truth, testing::UrgFront(), rng);
+    LaserScan r = testing::CastScan(room, truth, testing::UrgRear(), rng);
+    f.stamp = r.stamp = Time::FromNanoseconds(t_ns);
+    slam->AddScan("laser_front", f);
+    slam->AddScan("laser_rear", r);
+  };
+  scan();
+  for (int k = 0; k < 26; ++k) {  // 13 m, to x = -3
+    move(0.5, 0.5);
+    scan();
+  }
+  move(-6, -7);  // to x = -10; the odometry says -9
+  slam->PredictStep(Pose2::Identity(), Eigen::Vector3d(0.8 * 0.8, 0.1 * 0.1, 1e-4).asDiagonal());
+  scan();
+  AliasResult r;
+  r.error_m = slam->robot_pose().x - X_WM.Between(truth).x;
+  r.sigma_m = std::sqrt(slam->robot_covariance()(1, 1));
+  r.ambiguous = slam->stats().matches_ambiguous;
+  return r;
+}
+
+TEST(EkfSlam, ALoopReobservationTheGateCannotTellFromItsAliasIsRefused) {
+  // The robot is truly one period behind where the filter thinks; every
+  // reference within the gate fits at the predicted pose as well as at the
+  // true one (the scans repeat every metre). Taking the match makes the
+  // filter certain of the wrong pose; refusing it (a rival 1 m away fits as
+  // well) leaves it uncertain, and the error within 3 sigma.
+  EkfSlamOptions o = TestOptions(true);
+  o.unique_loop_reobservations = true;
+  const AliasResult refused = ReobserveInADoorCorridor(o);
+  o.unique_loop_reobservations = false;
+  const AliasResult taken = ReobserveInADoorCorridor(o);
+  std::printf("refused: error %.3f m, sigma %.3f m (%lld ambiguous); taken: error %.3f m, sigma %.3f m\n",
+              refused.error_m, refused.sigma_m, static_cast<long long>(refused.ambiguous), taken.error_m,
+              taken.sigma_m);
+  EXPECT_GT(refused.ambiguous, 0);
+  EXPECT_LT(std::abs(refused.error_m), 3 * refused.sigma_m);
+  EXPECT_EQ(taken.ambiguous, 0);
+  EXPECT_GT(std::abs(taken.error_m), 3 * taken.sigma_m) << "the premise: the alias is taken without the check";
+}
+
 }  // namespace
 }  // namespace omnimerge::nav

@@ -43,16 +43,24 @@ std::optional<ScanPlaceMatch> MatchPlace(const ScanStepMatcher& matcher, const P
   }
   if (!m) return std::nullopt;
   ScanPlaceMatch out{std::move(*m), {}};
+  out.rivals = PlaceRivals(match, out.match, o);
+  return out;
+}
+
+std::vector<ScanStep> PlaceRivals(const std::function<std::optional<ScanStep>(const Pose2&)>& match_from,
+                                  const ScanStep& match, const PlaceSearchOptions& o) {
+  std::vector<ScanStep> rivals;
+  const Pose2& X = match.X_PC;
   for (int g = 0; g < 4 && o.ambiguity_m > 0; ++g) {
     const double a = g * std::numbers::pi / 2;
-    const Pose2& X = out.match.X_PC;
-    std::optional<ScanStep> other = match({X.x + o.ambiguity_m * std::cos(a), X.y + o.ambiguity_m * std::sin(a), X.theta});
+    std::optional<ScanStep> other =
+        match_from({X.x + o.ambiguity_m * std::cos(a), X.y + o.ambiguity_m * std::sin(a), X.theta});
     if (other && TranslationDistance(other->X_PC, X) > 0.5 * o.ambiguity_m &&
-        other->residual_m <= o.ambiguity_residual_ratio * out.match.residual_m) {
-      out.rivals.push_back(std::move(*other));
+        other->residual_m <= o.ambiguity_residual_ratio * match.residual_m) {
+      rivals.push_back(std::move(*other));
     }
   }
-  return out;
+  return rivals;
 }
 
 bool WithinPlaceCorrection(const Pose2& implied, const Pose2& estimate, double path_m, double base_radius_m,

@@ -19,6 +19,7 @@
 // `agree_m` and `agree_rad`.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <tuple>
 #include <vector>
@@ -67,6 +68,11 @@ struct ScanPlaceMatch {
   ScanStep match;               // cur's base in ref's base
   std::vector<ScanStep> rivals; // other poses PSM fits about as well (see above)
 };
+
+// The rivals of `match` (see above): `match_from` is PSM from a start,
+// nullopt when it fails.
+std::vector<ScanStep> PlaceRivals(const std::function<std::optional<ScanStep>(const Pose2&)>& match_from,
+                                  const ScanStep& match, const PlaceSearchOptions& options);
 
 // nullopt: PSM found no match overlapping min_overlap (fraction).
 std::optional<ScanPlaceMatch> MatchPlace(const ScanStepMatcher& matcher, const PolarScan& ref, const PolarScan& cur,

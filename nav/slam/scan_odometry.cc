@@ -47,9 +47,7 @@ double StepSelectionScore(const ScanStep& match, const Pose2& odom, const ScanOd
 ScanStepMatcher::ScanStepMatcher(const ScanOdometryOptions& options)
     : options_(options), psm_(options.psm) {}
 
-namespace {
-
-ScanStep FromMatch(const PsmMatch& m) {
+ScanStep StepFromMatch(const PsmMatch& m) {
   ScanStep s;
   s.X_PC = m.X_RC;
   s.covariance = m.covariance;
@@ -59,6 +57,8 @@ ScanStep FromMatch(const PsmMatch& m) {
   s.overlap = m.overlap;
   return s;
 }
+
+namespace {
 
 // Covariance of (x, y, theta) of X = P^-1 * M for independent P and M:
 // X.t = R_P^T (M.t - P.t), X.theta = M.theta - P.theta.
@@ -100,7 +100,7 @@ std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const P
                                                    const Pose2& guess) const {
   const PsmMatch m = psm_.Match(ref, cur, guess);
   if (!m.ok()) return std::nullopt;
-  return FromMatch(m);
+  return StepFromMatch(m);
 }
 
 bool ScanStepMatcher::WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const {
@@ -140,7 +140,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       // odometry, but it competes when the odometry's own start went astray
       // (the `best` slot below is used only then).
       if (!m.ok()) continue;
-      ScanStep s = FromMatch(m);
+      ScanStep s = StepFromMatch(m);
       s.guess = g;
       std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
       const bool by_score = in_gate && options_.select_by_odometry;

@@ -164,6 +164,9 @@ struct ScanStep {
   bool bridged = false;  // matched against the scan before ref (ref fit badly), see above
 };
 
+// A PSM match as a step (matched, its pose, covariance, residual, overlap).
+ScanStep StepFromMatch(const PsmMatch& m);
+
 // What the step matcher minimises over the accepted matches inside the
 // odometry gate when `select_by_odometry` (header): (residual / sigma_r)^2 +
 // (distance from the odometry step `odom` / its sigma)^2.

@@ -11,21 +11,8 @@ namespace omnimerge::nav {
 namespace {
 
 using testing::CastCombinedScan;
+using testing::DoorCorridor;
 using testing::PolygonRoom;
-
-// A 40 m corridor, 2 m wide, with a 0.4 m deep door recess every `period` m
-// on one side: seen from x and from x + period it looks the same.
-PolygonRoom DoorCorridor(double period) {
-  PolygonRoom room;
-  std::vector<Point2> wall{{-20, 1}};
-  for (double x = -20 + period / 2; x < 20; x += period) {
-    wall.insert(wall.end(), {{x - 0.4, 1}, {x - 0.4, 1.4}, {x + 0.4, 1.4}, {x + 0.4, 1}});
-  }
-  wall.push_back({20, 1});
-  room.AddPolyline(wall, false);
-  room.walls.push_back({{-20, -1}, {20, -1}});
-  return room;
-}
 
 const Eigen::Matrix3d kOdomCov = Eigen::Vector3d(0.05 * 0.05, 0.02 * 0.02, 0.01 * 0.01).asDiagonal();
 

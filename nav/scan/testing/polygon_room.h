@@ -82,6 +82,20 @@ inline PolygonRoom Corridor(double length, double width) {
   return room;
 }
 
+// A 40 m corridor along x, 2 m wide, with a 0.4 m deep door recess every
+// `period` m on one side: seen from x and from x + period it looks the same.
+inline PolygonRoom DoorCorridor(double period) {
+  PolygonRoom room;
+  std::vector<Point2> wall{{-20, 1}};
+  for (double x = -20 + period / 2; x < 20; x += period) {
+    wall.insert(wall.end(), {{x - 0.4, 1}, {x - 0.4, 1.4}, {x + 0.4, 1.4}, {x + 0.4, 1}});
+  }
+  wall.push_back({20, 1});
+  room.AddPolyline(wall, false);
+  room.walls.push_back({{-20, -1}, {20, -1}});
+  return room;
+}
+
 struct LaserModel {
   int beams = 682;                        // URG-04LX: 682 beams over 240 degrees
   double angle_min = -2.0943951;          // rad
