@@ -640,7 +640,9 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
 void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
   ++stats_.scans;
   const int node = static_cast<int>(nodes_.size());
-  path_m_ += TranslationDistance(X_OB_last_node_, X_OB_);
+  // Path travelled: the predicted step's length (wheel odometry, or the
+  // scan-matched step with scan_prediction: a log without odometry travels too).
+  double step_m = TranslationDistance(X_OB_last_node_, X_OB_);
   if (options_.scan_prediction) {
     if (last_scan_) {
       Eigen::Matrix3d oc = odom_cov_since_node_;
@@ -649,9 +651,11 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
       if (!st.matched) ++stats_.step_fallbacks;
       if (st.bridged) ++stats_.step_bridges;
       PredictStep(st.X_PC, st.covariance);
+      step_m = TranslationDistance(st.X_PC, Pose2::Identity());
     }
     last_scan_ = scan;
   }
+  path_m_ += step_m;
   // Caller-supplied loop closures first (they may move the robot a lot).
   for (const PendingLoop& p : pending_loops_) {
     LoopClosureAttempt a{p.reference, node, false, ""};

@@ -442,7 +442,7 @@ class EkfSlam : public SensorSink {
   };
   std::vector<PlaceHypothesis> places_pending_;
   static constexpr int kPlaceNeighbours = 10;  // references either side of j a hypothesis is checked against
-  double path_m_ = 0;  // m travelled (odometry)
+  double path_m_ = 0;  // m travelled (the predicted steps: wheel odometry, or scan-matched)
   EkfSlamStats stats_;
   // Odometry bookkeeping.
   Pose2 X_OB_;

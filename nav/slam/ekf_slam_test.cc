@@ -629,6 +629,33 @@ AliasResult ReobserveInADoorCorridor(const EkfSlamOptions& o) {
   return r;
 }
 
+TEST(EkfSlam, AScanOnlyRunMeasuresItsPathFromTheScanMatchedSteps) {
+  // A log without odometry: the path (for the place search's 10 m of
+  // travel, and the correction a loop may imply) must come from the
+  // scan-matched steps; from the odometry it stayed 0 and the place search
+  // never ran (docs/slam.md: MIT CSAIL without its odometry, EKF 0.164 ->
+  // 0.114 m).
+  EkfSlamOptions o = LaserLogSlamOptions();
+  o.prep.max_range_m = 4.0;
+  auto slam = EkfSlam::Create(o);
+  ASSERT_TRUE(slam.ok());
+  const PolygonRoom room = LoopRoom();
+  std::mt19937 rng(9);
+  Pose2 truth{-2.2, -1.7, 0};
+  for (int k = 0; k <= 40; ++k) {  // 4 m along the bottom leg, scans only
+    LaserScan f = testing::CastScan(room, truth, testing::UrgFront(), rng);
+    LaserScan r = testing::CastScan(room, truth, testing::UrgRear(), rng);
+    f.stamp = r.stamp = Time::FromNanoseconds(int64_t{100'000'000} * (k + 1));
+    slam->AddScan("laser_front", f);
+    slam->AddScan("laser_rear", r);
+    truth = truth * Pose2{0.1, 0, 0};
+  }
+  ASSERT_GE(slam->landmarks(), 3);
+  const ReferenceScan& last = slam->references().back();
+  // PSM steps are good to a few mm each: 2 cm over the 30-odd steps.
+  EXPECT_NEAR(last.path_m, 0.1 * last.node, 0.02);
+}
+
 TEST(EkfSlam, ALoopReobservationTheGateCannotTellFromItsAliasIsRefused) {
   // The robot is truly one period behind where the filter thinks; every
   // reference within the gate fits at the predicted pose as well as at the
