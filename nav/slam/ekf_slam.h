@@ -55,10 +55,10 @@
 // as well): there the gate cannot tell the place from a corridor's alias,
 // and an EKF cannot take a wrong update back. Reason: on ACES (script draw
 // 3) the robot, 8.6 m off after a loop, re-observed five references taken
-// 9.5 m further along the same corridor; the filter took them and then the
-// true closure at the start, which pulled those five references on top of
-// each other (EKF 0.091 -> 0.050 m with the check; the other 16 inputs of
-// docs/slam.md within -2.1 / +1.0 mm). Off under the pose graph, whose
+// 9.5 m further along the same corridor; the filter took them, then the
+// true closure at the start, and in the final map those five references,
+// a metre apart each, lie within 1.6 m of one another (EKF 0.091 -> 0.050 m
+// with the check; the other 16 inputs of docs/slam.md within -2.1 / +1.0 mm). Off under the pose graph, whose
 // observation edges are robust anyway (there Intel draw 4 lost 2.9 mm).
 //
 // Prediction from scan matching (`scan_prediction`): when on, wheel odometry
