@@ -99,6 +99,8 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     const std::string dir = testing::TempDir() + "/cli_slam_" + backend;
     Outcome r = Exec("slam --log " + log + " --out " + dir + " --backend " + backend);
     ASSERT_EQ(r.code, 0) << r.out;
+    // This log has no odometry: the command says the scans carry the run.
+    EXPECT_NE(r.out.find("the odometry never moves"), std::string::npos) << r.out;
     std::ifstream rj(dir + "/result.json");
     const nlohmann::json j = nlohmann::json::parse(rj);
     EXPECT_EQ(j.at("version"), 1);

@@ -87,6 +87,15 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   OM_RETURN_IF_ERROR(ReplayAll(*robot, *run.slam));
   const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
+  const auto& nodes = run.slam->nodes();
+  const bool odometry_moves = std::any_of(nodes.begin(), nodes.end(), [&](const nav::ScanNode& n) {
+    const Pose2& o = nodes.front().X_OB;
+    return TranslationDistance(n.X_OB, o) > 1e-6 || RotationDistance(n.X_OB, o) > 1e-6;
+  });
+  if (!odometry_moves) {
+    spdlog::info("{}: the odometry never moves (none in the log, or all zero): the steps come from the scans alone",
+                 a.log);
+  }
   run.poses = run.slam->MapTrajectory();
   run.loops = EkfLoopClosures(*run.slam, run.poses);
   const nav::EkfSlamStats& st = run.slam->stats();
