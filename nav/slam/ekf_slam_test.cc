@@ -652,7 +652,7 @@ TEST(EkfSlam, AScanOnlyRunMeasuresItsPathFromTheScanMatchedSteps) {
   }
   ASSERT_GE(slam->landmarks(), 3);
   const ReferenceScan& last = slam->references().back();
-  // PSM steps are good to a few mm each: 2 cm over the 30-odd steps.
+  // PSM steps are good to a few mm each: 2 cm over the 40 steps.
   EXPECT_NEAR(last.path_m, 0.1 * last.node, 0.02);
 }
 
