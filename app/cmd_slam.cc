@@ -107,6 +107,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"matches_tried", st.matches_tried},
               {"matches_ok", st.matches_ok},
               {"matches_gated", st.matches_gated},
+              {"matches_checked", st.matches_checked},
               {"matches_ambiguous", st.matches_ambiguous},
               {"grid_searches", st.grid_searches},
               {"step_fallbacks", st.step_fallbacks},

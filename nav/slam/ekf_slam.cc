@@ -544,6 +544,7 @@ bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, do
     if (why) *why = m.why;
     return false;
   }
+  stats_.matches_checked += unique ? 1 : 0;
   if (unique && HasRival(r, scan, m)) {
     ++stats_.matches_ambiguous;
     if (why) *why = "another pose fits about as well (an alias)";
@@ -622,6 +623,7 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
     }
   }
   if (!best) return false;
+  stats_.matches_checked += unique ? 1 : 0;
   if (unique && HasRival(r, scan, *best)) {
     ++stats_.matches_ambiguous;
     return false;

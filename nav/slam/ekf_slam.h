@@ -300,7 +300,8 @@ struct LoopClosureAttempt {
 struct EkfSlamStats {
   int64_t scans = 0, scans_ignored = 0, odometry = 0;
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
-  int64_t matches_ambiguous = 0;  // loop re-observations refused for a rival (unique_loop_reobservations)
+  int64_t matches_checked = 0;    // loop re-observations tested for a rival (unique_loop_reobservations) ...
+  int64_t matches_ambiguous = 0;  // ... and refused for one
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
