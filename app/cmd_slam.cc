@@ -43,10 +43,9 @@ struct SlamRun {
 
 // The EKF's loop closures for the picture: its accepted place and
 // caller-supplied closures, and its re-observations of references taken at
-// least kLoopPathM of travel (along `poses`) before the observing scan (the
-// covariance-gated search closes most loops that way). Node pairs, older
-// first, each once.
-constexpr double kLoopPathM = 10.0;  // m, the place search's own minimum (nav/slam/place_match.h)
+// least the place search's minimum path (`place.min_path_m`, along `poses`)
+// before the observing scan (the covariance-gated search closes most loops
+// that way). Node pairs, older first, each once.
 std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam,
                                                  const std::vector<nav::TimedPose>& poses) {
   const int n = static_cast<int>(poses.size());
@@ -64,7 +63,7 @@ std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam,
   }
   for (const nav::ScanObservation& o : slam.observations()) {
     const int taken = slam.references()[o.reference].node;
-    if (taken >= 0 && taken < n && o.node < n && path[o.node] - path[taken] >= kLoopPathM) {
+    if (taken >= 0 && taken < n && o.node < n && path[o.node] - path[taken] >= slam.options().place.min_path_m) {
       add(o.reference, o.node);
     }
   }

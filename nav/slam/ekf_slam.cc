@@ -526,13 +526,17 @@ void EkfSlam::AddLoopClosureCandidate(int reference, int current, const Pose2& X
   pending_loops_.push_back({reference, current, X_RjRc});
 }
 
-bool EkfSlam::HasRival(int r, const PolarScan& scan, const PsmMatch& m) const {
+bool EkfSlam::RefusedAsAlias(int r, const PolarScan& scan, const PsmMatch& m, bool unique) {
+  if (!unique) return false;
+  ++stats_.matches_checked;
   const auto match_from = [&](const Pose2& start) -> std::optional<ScanStep> {
     const PsmMatch other = psm_.Match(refs_[r].scan, scan, start);
     if (!other.ok()) return std::nullopt;
     return StepFromMatch(other);
   };
-  return !PlaceRivals(match_from, StepFromMatch(m), options_.place).empty();
+  if (PlaceRivals(match_from, StepFromMatch(m), options_.place).empty()) return false;
+  ++stats_.matches_ambiguous;
+  return true;
 }
 
 bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
@@ -544,9 +548,7 @@ bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, do
     if (why) *why = m.why;
     return false;
   }
-  stats_.matches_checked += unique ? 1 : 0;
-  if (unique && HasRival(r, scan, m)) {
-    ++stats_.matches_ambiguous;
+  if (RefusedAsAlias(r, scan, m, unique)) {
     if (why) *why = "another pose fits about as well (an alias)";
     return false;
   }
@@ -623,11 +625,7 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
     }
   }
   if (!best) return false;
-  stats_.matches_checked += unique ? 1 : 0;
-  if (unique && HasRival(r, scan, *best)) {
-    ++stats_.matches_ambiguous;
-    return false;
-  }
+  if (RefusedAsAlias(r, scan, *best, unique)) return false;
   const Pose2 z = best->X_RC.Inverse();
   const Eigen::Matrix3d J = InverseJacobian(best->X_RC);
   if (!Update(r, z, J * best->covariance * J.transpose(), gate)) {

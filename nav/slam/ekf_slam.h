@@ -58,8 +58,9 @@
 // 9.5 m further along the same corridor; the filter took them, then the
 // true closure at the start, and in the final map those five references,
 // a metre apart each, lie within 1.6 m of one another (EKF 0.091 -> 0.050 m
-// with the check; the other 16 inputs of docs/slam.md within -2.1 / +1.0 mm). Off under the pose graph, whose
-// observation edges are robust anyway (there Intel draw 4 lost 2.9 mm).
+// with the check; the other 16 inputs of docs/slam.md within -2.1 / +1.0
+// mm). Off under the pose graph, whose observation edges are robust anyway
+// (there Intel draw 4 lost 2.9 mm).
 //
 // Prediction from scan matching (`scan_prediction`): when on, wheel odometry
 // only seeds the guesses and the prediction is the scan-matched step between
@@ -382,8 +383,9 @@ class EkfSlam : public SensorSink {
   // position's covariance S_xy in the reference frame).
   bool TryObserveGrid(int reference, const PolarScan& scan, const Pose2& guess_RB,
                       const Eigen::Matrix2d& S_xy_R, double gate, bool unique);
-  // Whether PSM finds a rival of `m` (scan in reference r's frame).
-  bool HasRival(int reference, const PolarScan& scan, const PsmMatch& m) const;
+  // With `unique`: whether PSM finds a rival of `m` (scan in reference r's
+  // frame); counts matches_checked and matches_ambiguous.
+  bool RefusedAsAlias(int reference, const PolarScan& scan, const PsmMatch& m, bool unique);
   // Predicted relative position of reference i and its covariance (robot
   // frame); `upper_bound`: for a passive reference, a bound of the covariance.
   void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy,
