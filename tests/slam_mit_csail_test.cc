@@ -71,6 +71,14 @@ TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   EXPECT_LT(e.all.translational_error_mean, kRbpfMeanM);
   // Loops closed: loop relations within 5x the local ones (unclosed: metres).
   EXPECT_LT(e.loops.translational_error_mean, 5 * e.local.translational_error_mean);
+  // ... with the uniqueness check on: it tested loop re-observations here and
+  // let in the distinct ones (the acceptance side of the check; the refusal
+  // side is ekf_slam_test's corridor with a door every metre).
+  const EkfSlamStats& st = alone->stats();
+  std::printf("ekf: %lld loop re-observations checked, %lld refused as ambiguous\n",
+              static_cast<long long>(st.matches_checked), static_cast<long long>(st.matches_ambiguous));
+  EXPECT_GT(st.matches_checked, 0);
+  EXPECT_LT(st.matches_ambiguous, st.matches_checked);
 
   const std::optional<EkfSlam> slam = run(false);
   ASSERT_TRUE(slam);
