@@ -147,10 +147,19 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     EXPECT_LT(m.at("translational_error_mean").get<double>(), 1e-5);
     EXPECT_LT(m.at("rotational_error_mean_deg").get<double>(), 1e-3);
     for (const char* k : {"translational_error_std", "rotational_error_std_deg"}) EXPECT_TRUE(m.contains(k)) << k;
+    // The same run against its own trajectory as the reference: no error.
+    Outcome t = Exec("eval trajectory --log " + log + " --reference " + dir + "/trajectory.txt --backend " + backend);
+    ASSERT_EQ(t.code, 0) << t.out;
+    const nlohmann::json a = nlohmann::json::parse(t.out.substr(t.out.find('{')));
+    EXPECT_EQ(a.at("version"), 1);
+    EXPECT_EQ(a.at("poses").get<size_t>(), poses.size());
+    EXPECT_EQ(a.at("skipped"), 0);
+    EXPECT_LT(a.at("ate_rmse_m").get<double>(), 1e-5);
   }
   for (const std::string& bad : {"slam --log /nonexistent.clf --out " + testing::TempDir() + "/x",
                                 "slam --log " + log + " --out " + testing::TempDir() + "/x --backend magic",
-                                "eval relations --log " + log + " --relations /nonexistent.relations"}) {
+                                "eval relations --log " + log + " --relations /nonexistent.relations",
+                                "eval trajectory --log " + log + " --reference /nonexistent.clf"}) {
     Outcome r = Exec(bad);
     EXPECT_NE(r.code, 0) << bad;
     EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << bad << " printed:\n" << r.out;

@@ -2,6 +2,8 @@
 // back end) over a recorded run; writes trajectory.txt, map.png, result.json.
 // omnimerge eval relations --log FILE --relations FILE [--json]: the
 // Kümmerle et al. 2009 relations metric of that trajectory.
+// omnimerge eval trajectory --log FILE --reference FILE [--json]: its
+// absolute error against a reference trajectory (a corrected log's poses).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -29,7 +31,7 @@ inline constexpr int kSlamResultVersion = 1;
 struct SlamArgs {
   // The pose graph is the default: it beat the EKF on every log measured
   // (docs/slam.md, "Which back end"); `ekf` is the seed's system, the baseline.
-  std::string log, out, relations, backend = "graph";
+  std::string log, out, relations, reference, backend = "graph";
   bool json = false;
   double max_range_m = 30.0;
 };
@@ -253,6 +255,26 @@ Status RunRelations(const SlamArgs& a) {
   return Status::Ok();
 }
 
+Status RunTrajectoryError(const SlamArgs& a) {
+  OM_ASSIGN_OR_RETURN(std::vector<nav::TimedPose> reference, ReadReferenceTrajectory(a.reference));
+  OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
+  OM_ASSIGN_OR_RETURN(nav::AbsoluteTrajectoryError e, nav::EvaluateAbsoluteTrajectory(run.poses, reference));
+  nlohmann::json j = {{"version", kSlamResultVersion},
+                      {"log", a.log},
+                      {"reference", a.reference},
+                      {"backend", a.backend},
+                      {"poses", e.poses},
+                      {"skipped", e.skipped},
+                      {"ate_rmse_m", e.rmse_m},
+                      {"ate_mean_m", e.mean_m},
+                      {"ate_max_m", e.max_m},
+                      {"rotation_rmse_deg", e.rotation_rmse_deg},
+                      {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}},
+                      {"run", run.info}};
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
 void Add(CommandContext& ctx) {
   auto a = std::make_shared<SlamArgs>();
   CLI::App* cmd = ctx.root.add_subcommand("slam", "EKF SLAM over reference scans (PSM) on a recorded run");
@@ -273,6 +295,19 @@ void Add(CommandContext& ctx) {
   rel->add_option("--max-range", b->max_range_m, "m, range gate")->capture_default_str();
   rel->add_flag("--json", b->json, "pretty-print the JSON");
   ctx.OnRun(rel, [b] { return RunRelations(*b); });
+
+  auto c = std::make_shared<SlamArgs>();
+  CLI::App* ate = ctx.Group("eval", "Evaluate against reference data")
+                      ->add_subcommand("trajectory", "Absolute trajectory error of SLAM on a log against a reference");
+  ate->add_option("--log", c->log, "omnimerge or CARMEN log")->required();
+  ate->add_option("--reference", c->reference,
+                  "reference trajectory: an omnimerge trajectory file, or a CARMEN log whose laser lines hold "
+                  "the reference poses (a corrected log)")
+      ->required();
+  ate->add_option("--backend", c->backend, "ekf | graph | scan")->capture_default_str();
+  ate->add_option("--max-range", c->max_range_m, "m, range gate")->capture_default_str();
+  ate->add_flag("--json", c->json, "pretty-print the JSON");
+  ctx.OnRun(ate, [c] { return RunTrajectoryError(*c); });
 }
 
 OMNIMERGE_COMMAND(slam, Add);

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "app/progress.h"
 #include "robot/carmen_log.h"
@@ -80,6 +81,30 @@ Status ReplayAll(Robot& robot, SensorSink& sink) {
     progress.Update(static_cast<int64_t>((t - start).seconds()));
   }
   return Status::Ok();
+}
+
+Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("cannot read reference trajectory '" + path + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string t = text.str();
+  if (t.rfind("# omnimerge-trajectory", 0) == 0) return nav::ParseTrajectory(t, path);
+  OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(path));
+  for (const std::string& p : carmen.problems) spdlog::warn("reference: skipped {}", p);
+  // A laser line's pose is the odometry record just before its scan, at the
+  // same stamp (ODOM lines may share the stamp: corrected logs have one,
+  // all zeros, beside every FLASER line).
+  std::vector<nav::TimedPose> poses;
+  for (size_t k = 1; k < carmen.records.size(); ++k) {
+    const Odometry* o = std::get_if<Odometry>(&carmen.records[k - 1].data);
+    if (std::holds_alternative<LaserScan>(carmen.records[k].data) && o &&
+        o->stamp == carmen.records[k].stamp()) {
+      poses.push_back({o->stamp.seconds(), o->X_OB});
+    }
+  }
+  if (poses.empty()) return InvalidArgument(path + ": no trajectory header and no laser line with a pose");
+  return poses;
 }
 
 }  // namespace omnimerge::app

@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "nav/slam/trajectory.h"
 #include "robot/robot_interface.h"
 
 namespace omnimerge::app {
@@ -15,5 +16,10 @@ Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path);
 Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& log_path);
 // Spins `robot` to its end, showing progress on a terminal.
 Status ReplayAll(Robot& robot, SensorSink& sink);
+// A reference trajectory: an omnimerge trajectory file (docs/slam.md,
+// "Formats"), or else a CARMEN log, whose laser lines' odometry poses are
+// taken (a corrected log's poses; its ODOM lines are not, corrected logs
+// write them as zeros). Sorted by stamp. Errors name the file.
+Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path);
 
 }  // namespace omnimerge::app

@@ -96,5 +96,41 @@ TEST(OpenRecordedRun, ConcurrentOpensOfOneLogAllSucceed) {
   EXPECT_EQ(Conversions("shared_run.clf"), before);
 }
 
+
+// A corrected log's poses are its FLASER lines' odometry poses; the ODOM
+// lines beside them (zeros, at the same stamps) are not reference poses.
+TEST(ReadReferenceTrajectory, TakesTheLaserLinesPosesOrATrajectoryFile) {
+  const std::string path = testing::TempDir() + "/reference.clf";
+  {
+    std::ofstream out(path);
+    for (int k = 0; k < 3; ++k) {
+      const double t = 1.0 + 0.1 * k;
+      out << "ODOM 0 0 0 0 0 0 " << t << " host " << t << "\n";
+      out << "FLASER 180";
+      for (int b = 0; b < 180; ++b) out << " 2.0";
+      out << " " << 0.5 * k << " 0.25 0.1 " << 0.5 * k << " 0.25 0.1 " << t << " host " << t << "\n";
+    }
+  }
+  auto ref = ReadReferenceTrajectory(path);
+  ASSERT_TRUE(ref.ok()) << ref.status().message();
+  ASSERT_EQ(ref->size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR((*ref)[k].stamp_s, 1.0 + 0.1 * k, 1e-9);
+    EXPECT_NEAR((*ref)[k].pose.x, 0.5 * k, 1e-9);
+    EXPECT_NEAR((*ref)[k].pose.y, 0.25, 1e-9);
+  }
+  const std::string traj = testing::TempDir() + "/reference.txt";
+  std::ofstream(traj) << nav::FormatTrajectory(*ref);
+  auto back = ReadReferenceTrajectory(traj);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->size(), 3u);
+  auto missing = ReadReferenceTrajectory(testing::TempDir() + "/no-such-reference.clf");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no-such-reference.clf"), std::string::npos);
+  const std::string empty = testing::TempDir() + "/reference-empty.clf";
+  std::ofstream(empty) << "PARAM robot_name pioneer\n";
+  EXPECT_FALSE(ReadReferenceTrajectory(empty).ok());
+}
+
 }  // namespace
 }  // namespace omnimerge::app

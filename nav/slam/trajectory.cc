@@ -80,20 +80,28 @@ Result<std::vector<Relation>> ReadRelations(const std::string& path) {
   return out;
 }
 
+namespace {
+
+// The pose of `poses` (sorted by stamp) nearest to t, nullptr when none is
+// within max_dt_s.
+const TimedPose* Nearest(const std::vector<TimedPose>& poses, double t, double max_dt_s) {
+  auto it = std::lower_bound(poses.begin(), poses.end(), t,
+                             [](const TimedPose& p, double v) { return p.stamp_s < v; });
+  const TimedPose* best = nullptr;
+  if (it != poses.end()) best = &*it;
+  if (it != poses.begin()) {
+    const TimedPose* prev = &*std::prev(it);
+    if (!best || std::abs(prev->stamp_s - t) < std::abs(best->stamp_s - t)) best = prev;
+  }
+  return best && std::abs(best->stamp_s - t) <= max_dt_s ? best : nullptr;
+}
+
+}  // namespace
+
 Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s) {
-  auto nearest = [&](double t) -> const TimedPose* {
-    auto it = std::lower_bound(poses.begin(), poses.end(), t,
-                               [](const TimedPose& p, double v) { return p.stamp_s < v; });
-    const TimedPose* best = nullptr;
-    if (it != poses.end()) best = &*it;
-    if (it != poses.begin()) {
-      const TimedPose* prev = &*std::prev(it);
-      if (!best || std::abs(prev->stamp_s - t) < std::abs(best->stamp_s - t)) best = prev;
-    }
-    return best && std::abs(best->stamp_s - t) <= max_dt_s ? best : nullptr;
-  };
+  const auto nearest = [&](double t) { return Nearest(poses, t, max_dt_s); };
   RelationsError r;
   std::vector<double> et, er;
   for (const Relation& rel : relations) {
@@ -126,6 +134,59 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
     r.translational_error_max = std::max(r.translational_error_max, x);
     r.translational_error_sq_mean += x * x / et.size();
   }
+  return r;
+}
+
+Result<AbsoluteTrajectoryError> EvaluateAbsoluteTrajectory(const std::vector<TimedPose>& estimate,
+                                                           const std::vector<TimedPose>& reference,
+                                                           double max_dt_s) {
+  AbsoluteTrajectoryError r;
+  std::vector<std::pair<Pose2, Pose2>> pairs;  // (X_MB, X_RB)
+  for (const TimedPose& e : estimate) {
+    const TimedPose* ref = Nearest(reference, e.stamp_s, max_dt_s);
+    if (ref) {
+      pairs.emplace_back(e.pose, ref->pose);
+    } else {
+      ++r.skipped;
+    }
+  }
+  if (pairs.size() < 2) {
+    return InvalidArgument("fewer than 2 estimated poses have a reference pose within " + std::to_string(max_dt_s) +
+                           " s");
+  }
+  const double n = static_cast<double>(pairs.size());
+  double mx = 0, my = 0, rx = 0, ry = 0;
+  for (const auto& [m, ref] : pairs) {
+    mx += m.x / n;
+    my += m.y / n;
+    rx += ref.x / n;
+    ry += ref.y / n;
+  }
+  // Rotation maximising sum ref_c . R(a) m_c: a = atan2(sum cross, sum dot).
+  double dot = 0, cross = 0;
+  for (const auto& [m, ref] : pairs) {
+    const double ax = m.x - mx, ay = m.y - my, bx = ref.x - rx, by = ref.y - ry;
+    dot += ax * bx + ay * by;
+    cross += ax * by - ay * bx;
+  }
+  if (!(std::hypot(dot, cross) > 1e-12)) {
+    return InvalidArgument("the paired poses do not spread out: no rotation to align");
+  }
+  const double a = std::atan2(cross, dot), c = std::cos(a), s = std::sin(a);
+  r.X_RM = {rx - (c * mx - s * my), ry - (s * mx + c * my), a};
+  double sq = 0, sq_rot = 0;
+  for (const auto& [m, ref] : pairs) {
+    const Pose2 aligned = r.X_RM * m;
+    const double d = TranslationDistance(aligned, ref);
+    const double dr = RotationDistance(aligned, ref) * 180 / std::numbers::pi;
+    sq += d * d;
+    sq_rot += dr * dr;
+    r.mean_m += d / n;
+    r.max_m = std::max(r.max_m, d);
+  }
+  r.poses = static_cast<int>(pairs.size());
+  r.rmse_m = std::sqrt(sq / n);
+  r.rotation_rmse_deg = std::sqrt(sq_rot / n);
   return r;
 }
 

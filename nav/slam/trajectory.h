@@ -59,4 +59,30 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s = 0.05);
 
+// Absolute trajectory error against a reference trajectory (a corrected log's
+// poses, say): each estimated pose is paired with the reference pose nearest
+// in time (within max_dt), the estimate's frame M is aligned to the
+// reference's frame R by the rigid motion X_RM that minimises the summed
+// squared position error (closed form: the rotation from the centred points'
+// summed dot and cross products, then the translation between the centroids;
+// Umeyama 1991 without scale, in 2D), and the position errors
+// |X_RM * p_M - p_R| are reported. The relations metric above sees each
+// relation's two poses only; a map bent between them, with every relation
+// locally right, shows here.
+struct AbsoluteTrajectoryError {
+  int poses = 0;              // paired
+  int skipped = 0;            // estimated poses with no reference pose within max_dt
+  double rmse_m = 0;          // m, root mean square position error after alignment
+  double mean_m = 0;          // m
+  double max_m = 0;           // m
+  double rotation_rmse_deg = 0;  // deg, of the heading after alignment
+  Pose2 X_RM;                 // the alignment: estimate frame M in reference frame R
+};
+
+// Both sorted by stamp. Errors: fewer than 2 paired poses, or paired
+// reference positions all in one spot (no rotation to align).
+Result<AbsoluteTrajectoryError> EvaluateAbsoluteTrajectory(const std::vector<TimedPose>& estimate,
+                                                           const std::vector<TimedPose>& reference,
+                                                           double max_dt_s = 0.05);
+
 }  // namespace omnimerge::nav

@@ -59,5 +59,61 @@ TEST(Relations, ReadsTheShippedMitCsailFile) {
   std::filesystem::remove(path);
 }
 
+
+// A circle of N poses, 10 m radius, heading along it.
+std::vector<TimedPose> Circle(int n) {
+  std::vector<TimedPose> c;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * M_PI * k / n;
+    c.push_back({0.1 * k, {10 * std::cos(a), 10 * std::sin(a), NormalizeAngle(a + M_PI / 2)}});
+  }
+  return c;
+}
+
+TEST(AbsoluteTrajectory, AlignsARigidlyMovedCopyAndMeasuresADisplacedPose) {
+  const int n = 40;
+  const std::vector<TimedPose> ref = Circle(n);
+  // The estimate in its own frame M: X_MR applied to every reference pose.
+  const Pose2 X_MR{3.0, -2.0, 0.7};
+  std::vector<TimedPose> est;
+  for (const TimedPose& p : ref) est.push_back({p.stamp_s, X_MR * p.pose});
+  auto e = EvaluateAbsoluteTrajectory(est, ref);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  EXPECT_EQ(e->poses, n);
+  EXPECT_LT(e->rmse_m, 1e-9);
+  EXPECT_LT(e->rotation_rmse_deg, 1e-6);
+  const Pose2 X_RM = X_MR.Inverse();
+  EXPECT_NEAR(e->X_RM.x, X_RM.x, 1e-9);
+  EXPECT_NEAR(e->X_RM.y, X_RM.y, 1e-9);
+  EXPECT_NEAR(e->X_RM.theta, X_RM.theta, 1e-9);
+  // One pose moved 1 m outwards: the alignment's translation takes 1/n of it
+  // and a rotation about the centre none (to first order), so the error is
+  // d (1 - 1/n) at that pose and d / n at the others: RMSE d sqrt(n - 1) / n.
+  const double d = 1.0;
+  std::vector<TimedPose> moved = ref;
+  moved[5].pose.x *= (10 + d) / 10;
+  moved[5].pose.y *= (10 + d) / 10;
+  for (TimedPose& p : moved) p.pose = X_MR * p.pose;
+  e = EvaluateAbsoluteTrajectory(moved, ref);
+  ASSERT_TRUE(e.ok());
+  EXPECT_NEAR(e->rmse_m, d * std::sqrt(n - 1.0) / n, 1e-3 * d);
+  EXPECT_NEAR(e->max_m, d * (1 - 1.0 / n), 1e-3 * d);
+}
+
+TEST(AbsoluteTrajectory, SkipsPosesWithoutAReferenceAndRefusesTooFew) {
+  const std::vector<TimedPose> ref = Circle(10);
+  std::vector<TimedPose> est = ref;
+  est.push_back({50.0, {0, 0, 0}});  // long after the reference ends
+  auto e = EvaluateAbsoluteTrajectory(est, ref);
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->poses, 10);
+  EXPECT_EQ(e->skipped, 1);
+  EXPECT_FALSE(EvaluateAbsoluteTrajectory({{50.0, {}}, {51.0, {}}}, ref).ok());
+  // Reference poses all in one spot: nothing fixes the rotation.
+  std::vector<TimedPose> still = ref;
+  for (TimedPose& p : still) p.pose = Pose2{1, 1, p.pose.theta};
+  EXPECT_FALSE(EvaluateAbsoluteTrajectory(est, still).ok());
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
