@@ -34,6 +34,7 @@ struct Prepared {
   std::string log;                  // raw-like CARMEN file
   std::vector<Relation> relations;
   std::vector<Relation> loops;      // the pairs minutes apart
+  std::vector<TimedPose> corrected; // the corrected poses (the absolute reference)
 };
 
 // The corrected log `name` with noisy odometry, and the reference relations.
@@ -100,11 +101,13 @@ Prepared Prepare(const std::string& name, uint64_t seed) {
     }
   }
   p.relations.insert(p.relations.end(), p.loops.begin(), p.loops.end());
+  for (const auto& [t, pose] : poses) p.corrected.push_back({t, pose});
   return p;
 }
 
 struct Errors {
   RelationsError all, loops;
+  AbsoluteTrajectoryError absolute;  // the graph's poses against the corrected ones
   RelationsError ekf;  // the EKF's own poses, all relations
   PoseGraphResult graph;
 };
@@ -137,11 +140,15 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
   if (!g.ok()) return e;
   auto all = EvaluateRelations(g->poses, p.relations);
   auto loops = EvaluateRelations(g->poses, p.loops);
-  EXPECT_TRUE(all.ok() && loops.ok());
-  if (!all.ok() || !loops.ok()) return e;
-  std::printf("ekf: all %.4f m; graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d)\n",
+  auto absolute = EvaluateAbsoluteTrajectory(g->poses, p.corrected);
+  EXPECT_TRUE(all.ok() && loops.ok() && absolute.ok());
+  if (!all.ok() || !loops.ok() || !absolute.ok()) return e;
+  std::printf("ekf: all %.4f m; graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d); absolute %.3f m rms, "
+              "%.3f m max\n",
               e.ekf.translational_error_mean, all->translational_error_mean, all->translational_error_std,
-              all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations);
+              all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations, absolute->rmse_m,
+              absolute->max_m);
+  e.absolute = *absolute;
   e.all = *all;
   e.loops = *loops;
   e.graph = std::move(*g);
@@ -160,6 +167,9 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
   EXPECT_LT(e.loops.translational_error_mean, 0.05);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.loop_edges, 0);
+  // The map as a whole (eval trajectory): 0.075-0.078 m rms against the
+  // corrected poses; a loop left open is metres off (ACES below).
+  EXPECT_LT(e.absolute.rmse_m, 0.15);
   // The EKF alone (poses in the final map): 0.029 m over five noise draws,
   // 0.030-0.035 m as filtered poses, since scan 4089 (it fits neither
   // neighbour) is bridged; 0.070-0.078 m before, when its 0.15 rad turn stayed
@@ -180,6 +190,9 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_LT(e.loops.translational_error_mean, 0.2);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.place_loops, 0);
+  // The map as a whole: 0.08-0.10 m rms against the corrected poses (this
+  // draw and the script's four, docs/slam.md).
+  EXPECT_LT(e.absolute.rmse_m, 0.2);
 }
 
 TEST(SlamCorrectedLog, OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheStep) {
@@ -237,8 +250,14 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_EQ(e.all.skipped, 0);
     EXPECT_LT(e.all.translational_error_mean, 0.07);
     EXPECT_LT(e.loops.translational_error_mean, 0.5);
+    // The map as a whole: 0.17-0.22 m rms on these draws (0.18-0.41 m on the
+    // script's four: docs/slam.md, "The map as a whole"), and 4.5 m with the
+    // first loop open (below).
+    EXPECT_LT(e.absolute.rmse_m, 0.5);
     if (seed == 2) {
-      EXPECT_GT(RunGraph(p, refuse_ambiguous).loops.translational_error_mean, 5.0);
+      const Errors open = RunGraph(p, refuse_ambiguous);
+      EXPECT_GT(open.loops.translational_error_mean, 5.0);
+      EXPECT_GT(open.absolute.rmse_m, 2.0);
     }
   }
 }
