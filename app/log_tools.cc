@@ -86,10 +86,13 @@ Status ReplayAll(Robot& robot, SensorSink& sink) {
 Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return NotFound("cannot read reference trajectory '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string t = text.str();
-  if (t.rfind("# omnimerge-trajectory", 0) == 0) return nav::ParseTrajectory(t, path);
+  std::string first;
+  std::getline(in, first);
+  if (first.rfind("# omnimerge-trajectory", 0) == 0) {
+    std::ostringstream text;
+    text << first << "\n" << in.rdbuf();
+    return nav::ParseTrajectory(text.str(), path);
+  }
   OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(path));
   for (const std::string& p : carmen.problems) spdlog::warn("reference: skipped {}", p);
   // A laser line's pose is the odometry record just before its scan, at the

@@ -96,7 +96,6 @@ TEST(OpenRecordedRun, ConcurrentOpensOfOneLogAllSucceed) {
   EXPECT_EQ(Conversions("shared_run.clf"), before);
 }
 
-
 // A corrected log's poses are its FLASER lines' odometry poses; the ODOM
 // lines beside them (zeros, at the same stamps) are not reference poses.
 TEST(ReadReferenceTrajectory, TakesTheLaserLinesPosesOrATrajectoryFile) {

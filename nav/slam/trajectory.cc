@@ -144,7 +144,7 @@ Result<AbsoluteTrajectoryError> EvaluateAbsoluteTrajectory(const std::vector<Tim
   std::vector<std::pair<Pose2, Pose2>> pairs;  // (X_MB, X_RB)
   for (const TimedPose& e : estimate) {
     const TimedPose* ref = Nearest(reference, e.stamp_s, max_dt_s);
-    if (ref) {
+    if (ref && e.pose.IsFinite() && ref->pose.IsFinite()) {
       pairs.emplace_back(e.pose, ref->pose);
     } else {
       ++r.skipped;

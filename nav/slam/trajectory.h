@@ -71,7 +71,7 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
 // locally right, shows here.
 struct AbsoluteTrajectoryError {
   int poses = 0;              // paired
-  int skipped = 0;            // estimated poses with no reference pose within max_dt
+  int skipped = 0;            // estimated poses with no reference pose within max_dt, or not finite
   double rmse_m = 0;          // m, root mean square position error after alignment
   double mean_m = 0;          // m
   double max_m = 0;           // m

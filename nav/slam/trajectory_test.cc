@@ -59,7 +59,6 @@ TEST(Relations, ReadsTheShippedMitCsailFile) {
   std::filesystem::remove(path);
 }
 
-
 // A circle of N poses, 10 m radius, heading along it.
 std::vector<TimedPose> Circle(int n) {
   std::vector<TimedPose> c;
@@ -109,6 +108,11 @@ TEST(AbsoluteTrajectory, SkipsPosesWithoutAReferenceAndRefusesTooFew) {
   EXPECT_EQ(e->poses, 10);
   EXPECT_EQ(e->skipped, 1);
   EXPECT_FALSE(EvaluateAbsoluteTrajectory({{50.0, {}}, {51.0, {}}}, ref).ok());
+  est[3].pose.x = std::nan("");  // a NaN pose is skipped, not summed
+  e = EvaluateAbsoluteTrajectory(est, ref);
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->skipped, 2);
+  EXPECT_LT(e->rmse_m, 1e-9);
   // Reference poses all in one spot: nothing fixes the rotation.
   std::vector<TimedPose> still = ref;
   for (TimedPose& p : still) p.pose = Pose2{1, 1, p.pose.theta};
