@@ -234,45 +234,46 @@ Status RunSlamCommand(const SlamArgs& a) {
   return Status::Ok();
 }
 
+// What both eval commands print: their figures, with the log, back end and
+// the run's counters.
+Status PrintEvaluation(const SlamArgs& a, const SlamRun& run, nlohmann::json j) {
+  j["version"] = kSlamResultVersion;
+  j["log"] = a.log;
+  j["backend"] = a.backend;
+  j["run"] = run.info;
+  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
+  return Status::Ok();
+}
+
 Status RunRelations(const SlamArgs& a) {
   OM_ASSIGN_OR_RETURN(std::vector<nav::Relation> rel, nav::ReadRelations(a.relations));
   OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
   OM_ASSIGN_OR_RETURN(nav::RelationsError e, nav::EvaluateRelations(run.poses, rel));
-  nlohmann::json j = {{"version", kSlamResultVersion},
-                      {"log", a.log},
-                      {"relations_file", a.relations},
-                      {"backend", a.backend},
-                      {"relations", e.relations},
-                      {"skipped", e.skipped},
-                      {"translational_error_mean", e.translational_error_mean},
-                      {"translational_error_std", e.translational_error_std},
-                      {"rotational_error_mean_deg", e.rotational_error_mean_deg},
-                      {"rotational_error_std_deg", e.rotational_error_std_deg},
-                      {"translational_error_max", e.translational_error_max},
-                      {"translational_error_sq_mean", e.translational_error_sq_mean},
-                      {"run", run.info}};
-  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
-  return Status::Ok();
+  return PrintEvaluation(a, run,
+                         {{"relations_file", a.relations},
+                          {"relations", e.relations},
+                          {"skipped", e.skipped},
+                          {"translational_error_mean", e.translational_error_mean},
+                          {"translational_error_std", e.translational_error_std},
+                          {"rotational_error_mean_deg", e.rotational_error_mean_deg},
+                          {"rotational_error_std_deg", e.rotational_error_std_deg},
+                          {"translational_error_max", e.translational_error_max},
+                          {"translational_error_sq_mean", e.translational_error_sq_mean}});
 }
 
 Status RunTrajectoryError(const SlamArgs& a) {
   OM_ASSIGN_OR_RETURN(std::vector<nav::TimedPose> reference, ReadReferenceTrajectory(a.reference));
   OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
   OM_ASSIGN_OR_RETURN(nav::AbsoluteTrajectoryError e, nav::EvaluateAbsoluteTrajectory(run.poses, reference));
-  nlohmann::json j = {{"version", kSlamResultVersion},
-                      {"log", a.log},
-                      {"reference", a.reference},
-                      {"backend", a.backend},
-                      {"poses", e.poses},
-                      {"skipped", e.skipped},
-                      {"ate_rmse_m", e.rmse_m},
-                      {"ate_mean_m", e.mean_m},
-                      {"ate_max_m", e.max_m},
-                      {"rotation_rmse_deg", e.rotation_rmse_deg},
-                      {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}},
-                      {"run", run.info}};
-  std::cout << (a.json ? j.dump(2) : j.dump()) << "\n";
-  return Status::Ok();
+  return PrintEvaluation(a, run,
+                         {{"reference", a.reference},
+                          {"poses", e.poses},
+                          {"skipped", e.skipped},
+                          {"ate_rmse_m", e.rmse_m},
+                          {"ate_mean_m", e.mean_m},
+                          {"ate_max_m", e.max_m},
+                          {"rotation_rmse_deg", e.rotation_rmse_deg},
+                          {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}}});
 }
 
 void Add(CommandContext& ctx) {
