@@ -148,8 +148,13 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     EXPECT_LT(m.at("rotational_error_mean_deg").get<double>(), 1e-3);
     for (const char* k : {"translational_error_std", "rotational_error_std_deg"}) EXPECT_TRUE(m.contains(k)) << k;
     // The same run against its own trajectory as the reference: no error.
-    Outcome t = Exec("eval trajectory --log " + log + " --reference " + dir + "/trajectory.txt --backend " + backend);
+    Outcome t = Exec("eval trajectory --log " + log + " --reference " + dir + "/trajectory.txt --backend " + backend +
+                     " --picture " + dir + "/aligned.png");
     ASSERT_EQ(t.code, 0) << t.out;
+    const cv::Mat aligned = cv::imread(dir + "/aligned.png");
+    ASSERT_FALSE(aligned.empty());
+    EXPECT_GT(aligned.cols, 100);
+    EXPECT_GT(aligned.rows, 100);
     const nlohmann::json a = nlohmann::json::parse(t.out.substr(t.out.find('{')));
     EXPECT_EQ(a.at("version"), 1);
     EXPECT_EQ(a.at("poses").get<size_t>(), poses.size());

@@ -2,8 +2,9 @@
 // back end) over a recorded run; writes trajectory.txt, map.png, result.json.
 // omnimerge eval relations --log FILE --relations FILE [--json]: the
 // Kümmerle et al. 2009 relations metric of that trajectory.
-// omnimerge eval trajectory --log FILE --reference FILE [--json]: its
-// absolute error against a reference trajectory (a corrected log's poses).
+// omnimerge eval trajectory --log FILE --reference FILE [--picture P.png]
+// [--json]: its absolute error against a reference trajectory (a corrected
+// log's poses).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -31,7 +32,7 @@ inline constexpr int kSlamResultVersion = 1;
 struct SlamArgs {
   // The pose graph is the default: it beat the EKF on every log measured
   // (docs/slam.md, "Which back end"); `ekf` is the seed's system, the baseline.
-  std::string log, out, relations, reference, backend = "graph";
+  std::string log, out, relations, reference, picture, backend = "graph";
   bool json = false;
   double max_range_m = 30.0;
 };
@@ -148,6 +149,68 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   return run;
 }
 
+// A top-down picture in metres: the bounds of `extent` (at least 0.02 m per
+// pixel, at most about 3000 px across), and a strip below it with a scale bar
+// (1, 2 or 5 times a power of ten metres, at most a quarter of the map's
+// width) and `legend` after the bar's length.
+struct Canvas {
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;  // m, bounds
+  double res = 0.02;                                     // m per pixel
+  int map_h = 0;                                         // px above the strip
+  cv::Mat img;
+  cv::Point Px(double x, double y) const {
+    return cv::Point(static_cast<int>((x - x0) / res) + 10, static_cast<int>((y1 - y) / res) + 10);
+  }
+  void Dot(const Point2& p, const cv::Vec3b& colour) {
+    const cv::Point q = Px(p.x, p.y);
+    if (q.x >= 0 && q.y >= 0 && q.x < img.cols && q.y < map_h) img.at<cv::Vec3b>(q) = colour;
+  }
+  void Path(const std::vector<nav::TimedPose>& poses, const cv::Scalar& colour) {
+    for (size_t i = 1; i < poses.size(); ++i) {
+      cv::line(img, Px(poses[i - 1].pose.x, poses[i - 1].pose.y), Px(poses[i].pose.x, poses[i].pose.y), colour, 1,
+               cv::LINE_AA);
+    }
+  }
+};
+
+Canvas MakeCanvas(const std::vector<Point2>& extent, const std::string& legend) {
+  Canvas c;
+  for (const Point2& p : extent) {
+    c.x0 = std::min(c.x0, p.x);
+    c.y0 = std::min(c.y0, p.y);
+    c.x1 = std::max(c.x1, p.x);
+    c.y1 = std::max(c.y1, p.y);
+  }
+  c.res = std::max(0.02, std::max(c.x1 - c.x0, c.y1 - c.y0) / 3000);
+  const int map_w = static_cast<int>((c.x1 - c.x0) / c.res) + 21;
+  c.map_h = static_cast<int>((c.y1 - c.y0) / c.res) + 21;
+  double bar_m = 0.1;
+  for (const double m : {0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0}) {
+    if (m / c.res <= 0.25 * map_w) bar_m = m;
+  }
+  const int bar_px = static_cast<int>(bar_m / c.res);
+  char bar_text[32];
+  std::snprintf(bar_text, sizeof(bar_text), "%g m | ", bar_m);
+  const std::string text = bar_text + legend;
+  const double font = std::clamp(map_w / 1500.0, 0.4, 1.2);  // legible on large maps too
+  const int strip = static_cast<int>(30 * font) + 8;         // px below the map
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
+  const int w = std::max(map_w, 10 + bar_px + 8 + size.width + 10), h = c.map_h + strip;
+  c.img = cv::Mat(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int y_bar = h - strip / 2;
+  cv::line(c.img, cv::Point(10, y_bar), cv::Point(10 + bar_px, y_bar), cv::Scalar(0, 0, 0), 2);
+  cv::putText(c.img, text, cv::Point(10 + bar_px + 8, y_bar + size.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return c;
+}
+
+Result<std::vector<uint8_t>> EncodePng(const cv::Mat& img) {
+  std::vector<uint8_t> png;
+  if (!cv::imencode(".png", img, png)) return Internal("cannot encode the PNG");
+  return png;
+}
+
 // Map picture: every reference scan's points at the trajectory's pose of the
 // scan it was taken at, the trajectory in red, the loop closures the back end
 // kept in green (EKF: EkfLoopClosures; graph: its loop edges), a scale bar
@@ -159,58 +222,45 @@ Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
     const Pose2 X_MS = run.poses[r.node].pose * r.scan.X_BS;
     for (const Point2& p : r.scan.Points()) pts.push_back(X_MS * p);
   }
-  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-  auto grow = [&](const Point2& p) {
-    x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
-    x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
-  };
-  for (const auto& p : pts) grow(p);
-  for (const auto& p : run.poses) grow({p.pose.x, p.pose.y});
-  const double res = std::max(0.02, std::max(x1 - x0, y1 - y0) / 3000);  // m per pixel
-  const int map_w = static_cast<int>((x1 - x0) / res) + 21, map_h = static_cast<int>((y1 - y0) / res) + 21;
-  // Scale bar (1, 2 or 5 times a power of ten metres, at most a quarter of
-  // the map's width) and legend, on a strip below the map.
-  double bar_m = 0.1;
-  for (const double m : {0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0}) {
-    if (m / res <= 0.25 * map_w) bar_m = m;
-  }
-  const int bar_px = static_cast<int>(bar_m / res);
+  std::vector<Point2> extent = pts;
+  for (const auto& p : run.poses) extent.push_back({p.pose.x, p.pose.y});
   const int nodes = static_cast<int>(run.poses.size());
-  char bar_text[32];
-  std::snprintf(bar_text, sizeof(bar_text), "%g m", bar_m);
-  const std::string legend = std::string(bar_text) + " | red: trajectory (" + std::to_string(nodes) +
-                             " scans) | green: " + std::to_string(run.loops.size()) + " loop closures (" +
-                             run.info.value("backend", "") + ")";
-  const double font = std::clamp(map_w / 1500.0, 0.4, 1.2);  // legible on large maps too
-  const int strip = static_cast<int>(30 * font) + 8;         // px below the map
-  int baseline = 0;
-  const cv::Size text = cv::getTextSize(legend, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
-  const int w = std::max(map_w, 10 + bar_px + 8 + text.width + 10), h = map_h + strip;
-  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
-  auto px = [&](double x, double y) {
-    return cv::Point(static_cast<int>((x - x0) / res) + 10, static_cast<int>((y1 - y) / res) + 10);
-  };
-  for (const auto& p : pts) {
-    const cv::Point q = px(p.x, p.y);
-    if (q.x >= 0 && q.y >= 0 && q.x < w && q.y < map_h) img.at<cv::Vec3b>(q) = cv::Vec3b(0, 0, 0);
-  }
+  Canvas c = MakeCanvas(extent, "red: trajectory (" + std::to_string(nodes) + " scans) | green: " +
+                                    std::to_string(run.loops.size()) + " loop closures (" +
+                                    run.info.value("backend", "") + ")");
+  for (const auto& p : pts) c.Dot(p, cv::Vec3b(0, 0, 0));
   for (const auto& [a, b] : run.loops) {
     if (a < 0 || b < 0 || a >= nodes || b >= nodes) continue;
-    const cv::Point pb = px(run.poses[b].pose.x, run.poses[b].pose.y);
-    cv::line(img, px(run.poses[a].pose.x, run.poses[a].pose.y), pb, cv::Scalar(40, 170, 40), 1, cv::LINE_AA);
-    cv::circle(img, pb, 2, cv::Scalar(40, 170, 40), cv::FILLED, cv::LINE_AA);
+    const cv::Point pb = c.Px(run.poses[b].pose.x, run.poses[b].pose.y);
+    cv::line(c.img, c.Px(run.poses[a].pose.x, run.poses[a].pose.y), pb, cv::Scalar(40, 170, 40), 1, cv::LINE_AA);
+    cv::circle(c.img, pb, 2, cv::Scalar(40, 170, 40), cv::FILLED, cv::LINE_AA);
   }
-  for (int i = 1; i < nodes; ++i) {  // on top of the loops
-    cv::line(img, px(run.poses[i - 1].pose.x, run.poses[i - 1].pose.y),
-             px(run.poses[i].pose.x, run.poses[i].pose.y), cv::Scalar(40, 40, 220), 1, cv::LINE_AA);
+  c.Path(run.poses, cv::Scalar(40, 40, 220));  // on top of the loops
+  return EncodePng(c.img);
+}
+
+// Alignment picture: the reference trajectory in black, the estimate moved
+// into the reference's frame (X_RM) in red, a scale bar and the error.
+Result<std::vector<uint8_t>> DrawAlignment(const std::vector<nav::TimedPose>& estimate,
+                                           const std::vector<nav::TimedPose>& reference,
+                                           const nav::AbsoluteTrajectoryError& e, const std::string& backend) {
+  std::vector<nav::TimedPose> aligned;
+  std::vector<Point2> extent;
+  for (const nav::TimedPose& p : estimate) {
+    if (!p.pose.IsFinite()) continue;
+    aligned.push_back({p.stamp_s, e.X_RM * p.pose});
+    extent.push_back({aligned.back().pose.x, aligned.back().pose.y});
   }
-  const int y_bar = h - strip / 2;
-  cv::line(img, cv::Point(10, y_bar), cv::Point(10 + bar_px, y_bar), cv::Scalar(0, 0, 0), 2);
-  cv::putText(img, legend, cv::Point(10 + bar_px + 8, y_bar + text.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
-              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  std::vector<uint8_t> png;
-  if (!cv::imencode(".png", img, png)) return Internal("cannot encode the map PNG");
-  return png;
+  for (const nav::TimedPose& p : reference) {
+    if (p.pose.IsFinite()) extent.push_back({p.pose.x, p.pose.y});
+  }
+  char err[96];
+  std::snprintf(err, sizeof(err), "%.3f m rms, %.3f m max", e.rmse_m, e.max_m);
+  Canvas c = MakeCanvas(extent, "black: reference (" + std::to_string(reference.size()) + " poses) | red: " +
+                                    backend + " (" + std::to_string(aligned.size()) + "), aligned: " + err);
+  c.Path(reference, cv::Scalar(0, 0, 0));
+  c.Path(aligned, cv::Scalar(40, 40, 220));
+  return EncodePng(c.img);
 }
 
 Status RunSlamCommand(const SlamArgs& a) {
@@ -265,6 +315,10 @@ Status RunTrajectoryError(const SlamArgs& a) {
   OM_ASSIGN_OR_RETURN(std::vector<nav::TimedPose> reference, ReadReferenceTrajectory(a.reference));
   OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
   OM_ASSIGN_OR_RETURN(nav::AbsoluteTrajectoryError e, nav::EvaluateAbsoluteTrajectory(run.poses, reference));
+  if (!a.picture.empty()) {
+    OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
+    OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));
+  }
   return PrintEvaluation(a, run,
                          {{"reference", a.reference},
                           {"poses", e.poses},
@@ -307,6 +361,7 @@ void Add(CommandContext& ctx) {
       ->required();
   ate->add_option("--backend", c->backend, "ekf | graph | scan")->capture_default_str();
   ate->add_option("--max-range", c->max_range_m, "m, range gate")->capture_default_str();
+  ate->add_option("--picture", c->picture, "write a PNG: the reference and the aligned estimate");
   ate->add_flag("--json", c->json, "pretty-print the JSON");
   ctx.OnRun(ate, [c] { return RunTrajectoryError(*c); });
 }
