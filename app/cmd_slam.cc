@@ -167,6 +167,7 @@ struct Canvas {
   }
   void Path(const std::vector<nav::TimedPose>& poses, const cv::Scalar& colour) {
     for (size_t i = 1; i < poses.size(); ++i) {
+      if (!poses[i - 1].pose.IsFinite() || !poses[i].pose.IsFinite()) continue;
       cv::line(img, Px(poses[i - 1].pose.x, poses[i - 1].pose.y), Px(poses[i].pose.x, poses[i].pose.y), colour, 1,
                cv::LINE_AA);
     }
@@ -247,9 +248,8 @@ Result<std::vector<uint8_t>> DrawAlignment(const std::vector<nav::TimedPose>& es
   std::vector<nav::TimedPose> aligned;
   std::vector<Point2> extent;
   for (const nav::TimedPose& p : estimate) {
-    if (!p.pose.IsFinite()) continue;
     aligned.push_back({p.stamp_s, e.X_RM * p.pose});
-    extent.push_back({aligned.back().pose.x, aligned.back().pose.y});
+    if (p.pose.IsFinite()) extent.push_back({aligned.back().pose.x, aligned.back().pose.y});
   }
   for (const nav::TimedPose& p : reference) {
     if (p.pose.IsFinite()) extent.push_back({p.pose.x, p.pose.y});
