@@ -37,8 +37,9 @@ struct Prepared {
   std::vector<TimedPose> corrected; // the corrected poses (the absolute reference)
 };
 
-// The corrected log `name` with noisy odometry, and the reference relations.
-Prepared Prepare(const std::string& name, uint64_t seed) {
+// The corrected log `name` with noisy odometry (the sigmas above times
+// `noise_scale`), and the reference relations.
+Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.0) {
   Prepared p;
   const std::string plain = ::testing::TempDir() + "/" + name + "-corrected.clf";
   p.log = ::testing::TempDir() + "/" + name + "-noisy.clf";
@@ -69,9 +70,9 @@ Prepared Prepare(const std::string& name, uint64_t seed) {
     } else {
       Pose2 u = previous.Between(pose);
       const double d = std::hypot(u.x, u.y);
-      u.x += N(rng) * (0.05 * d + 0.01);
-      u.y += N(rng) * (0.02 * d + 0.005);
-      u.theta += N(rng) * (0.1 * std::abs(u.theta) + 0.01);
+      u.x += N(rng) * noise_scale * (0.05 * d + 0.01);
+      u.y += N(rng) * noise_scale * (0.02 * d + 0.005);
+      u.theta += N(rng) * noise_scale * (0.1 * std::abs(u.theta) + 0.01);
       noisy = noisy * u;
     }
     previous = pose;
@@ -239,9 +240,12 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // of drift, in a corridor where PSM started 1 m along it fits as well. The
   // neighbours' matches (4 nodes each side) pick the true alias. Measured on
   // draws 1-8: loops 0.05-0.39 m with the disambiguation; 7 of 8 draws stay
-  // 2.6-9.7 m open when every ambiguous match is refused (draw 2: 9.7 m).
+  // 2.6-9.7 m open when every ambiguous match is refused (draw 2: 9.7 m) and
+  // the EKF's loop observations are edges from the start. (With them gated,
+  // pose_graph.h, draw 2 closes even then: 0.48 m rms, loops 0.06 m.)
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
+  refuse_ambiguous.gate_loop_observations = false;
   for (uint64_t seed : {1, 2, 4}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -259,6 +263,27 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
       EXPECT_GT(open.loops.translational_error_mean, 5.0);
       EXPECT_GT(open.absolute.rmse_m, 2.0);
     }
+  }
+}
+
+TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
+  // With twice the odometry noise the EKF re-observes references of the first
+  // pass from metres along a corridor (ACES x2 of scripts/carmen_corrected_relations.py:
+  // nodes 125-128 from 309-312, 7.35 m off). As edges from the start they held
+  // the graph in a bend the true closures could not undo. Gated like the
+  // graph's own loop matches they do not enter (pose_graph.h). Measured on
+  // draws 1-10 of this generator at twice the noise: 0.35 / 0.49 m rms on
+  // draws 3 and 6 against 3.7 / 2.4 m ungated; draws 2 and 5 leave the first
+  // loop open either way (8.8-9.7 m), the other six are within 0.07 m of each other.
+  PoseGraphOptions ungated;
+  ungated.gate_loop_observations = false;
+  for (uint64_t seed : {3, 6}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed, 2.0);
+    const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
+    EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
+    EXPECT_LT(gated.absolute.rmse_m, 0.6);
+    EXPECT_GT(bent.absolute.rmse_m, 2.0);
   }
 }
 

@@ -187,20 +187,41 @@ Status PoseGraphOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
-                                      const PoseGraphProgress& progress) {
-  OM_RETURN_IF_ERROR(o.Validate());
+namespace {
+
+// An observation edge between nodes at least min_node_gap apart: a loop the
+// EKF closed.
+bool LoopObservation(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
+  return e.observation && e.robust && std::abs(e.a - e.b) >= o.min_node_gap;
+}
+
+// One optimisation of the graph from its initial poses: the place search, the
+// local rounds, the outlier passes. With `gate_loop_observations` the EKF's
+// loop observations are not edges from the start: each enters at the start of
+// a local round once it moves its newer node no further from the graph's
+// estimate than that round's loop radius; those that never do are added at
+// the end (least squares for one solve, then Cauchy, then the outlier passes
+// again), and the run before that is returned too.
+struct GraphRun {
+  std::string name;                      // which run (pose_graph.h)
+  std::vector<std::array<double, 3>> x;  // X_MB per node as (x m, y m, theta rad)
+  PoseGraphResult res;
+  std::vector<PoseGraphInput::Edge> loops;  // every loop edge added (place search, local rounds)
+  int gated_left = 0;                       // loop observations left out
+};
+
+Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
+                                       bool gate_loop_observations, const PoseGraphProgress& progress) {
   const int n = static_cast<int>(in.initial.size());
-  if (n == 0) return FailedPrecondition("pose graph: no nodes");
-  if (static_cast<int>(in.stamps_s.size()) != n || static_cast<int>(in.scans.size()) != n) {
-    return InvalidArgument("pose graph: stamps, initial poses and scans must have one entry per node");
-  }
-  std::vector<std::array<double, 3>> x(n);
+  GraphRun run;
+  run.name = gate_loop_observations ? "gated" : "ungated";
+  std::vector<std::array<double, 3>>& x = run.x;
+  x.resize(n);
   for (int i = 0; i < n; ++i) x[i] = {in.initial[i].x, in.initial[i].y, in.initial[i].theta};
   // Path length along the initial trajectory, for the loop radius.
   std::vector<double> path(n, 0);
   for (int i = 1; i < n; ++i) path[i] = path[i - 1] + TranslationDistance(in.initial[i - 1], in.initial[i]);
-  PoseGraphResult res;
+  PoseGraphResult& res = run.res;
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   struct Robust {
@@ -227,10 +248,16 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     }
     const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, loss, x[e.a].data(), x[e.b].data());
     if (e.robust) loops.push_back({id, e.observation, e.a, e.b});
+    if (e.robust && !e.observation) run.loops.push_back(e);
     return true;
   };
+  std::vector<PoseGraphInput::Edge> gated;  // loop observations not yet in the graph
   for (const auto& e : in.edges) {
-    if (!add(e)) return InvalidArgument("pose graph: an input edge is invalid");
+    if (gate_loop_observations && LoopObservation(e, o)) {
+      gated.push_back(e);
+    } else if (!add(e)) {
+      return InvalidArgument("pose graph: an input edge is invalid");
+    }
   }
   // Every node must be in the problem (a node with no edge is left where it is).
   for (int i = 0; i < n; ++i) {
@@ -264,14 +291,15 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   };
   // Place edges are plain least squares until the first local round has
   // found the loop edges around them, then Cauchy like the other loops.
-  std::vector<ceres::LossFunctionWrapper*> place_losses;
-  const auto make_place_edges_robust = [&] {
-    if (place_losses.empty()) return;
-    for (auto* w : place_losses) w->Reset(new ceres::CauchyLoss(o.loop_cauchy_sigma), ceres::TAKE_OWNERSHIP);
-    place_losses.clear();
+  const auto make_robust = [&](std::vector<ceres::LossFunctionWrapper*>& losses) {
+    if (losses.empty()) return;
+    for (auto* w : losses) w->Reset(new ceres::CauchyLoss(o.loop_cauchy_sigma), ceres::TAKE_OWNERSHIP);
+    losses.clear();
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
   };
+  std::vector<ceres::LossFunctionWrapper*> place_losses;
+  const auto make_place_edges_robust = [&] { make_robust(place_losses); };
   if (o.place_search && o.place.candidates > 0) {
     for (const auto& e : PlaceLoops(in, path, pose, matcher, o, &res)) {
       auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
@@ -349,7 +377,19 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
         }
       }
     });
-    int added = 0;
+    int added = 0, admitted = 0;
+    std::vector<PoseGraphInput::Edge> still_gated;
+    for (const PoseGraphInput::Edge& e : gated) {
+      const int older = std::min(e.a, e.b), newer = std::max(e.a, e.b);
+      const Pose2 implied = older == e.a ? pose(e.a) * e.X_ab : pose(e.b) * e.X_ab.Inverse();
+      if (TranslationDistance(implied, pose(newer)) > loop_radius(newer, older)) {
+        still_gated.push_back(e);
+      } else if (add(e)) {
+        ++admitted;
+      }
+    }
+    gated.swap(still_gated);
+    added += admitted;
     for (const Job& b : jobs) {
       res.grid_matches += b.grid_matches;
       if (!b.m) continue;
@@ -361,7 +401,8 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
       ++res.rounds;
     }
     report("loop round " + std::to_string(round) + ": " + std::to_string(jobs.size()) + " pairs tried, " +
-               std::to_string(added) + " new loop edges",
+               std::to_string(added - admitted) + " new loop edges" +
+               (admitted > 0 ? ", " + std::to_string(admitted) + " EKF loop observations in reach" : ""),
            added > 0);
     make_place_edges_robust();
     if (added == 0) break;
@@ -370,32 +411,139 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   // Robust edges the optimum does not agree with (squared whitened residual
   // over loop_outlier_chi2, without the loss) are wrong matches: removed, and
   // the graph solved again, until none is left.
-  for (int pass = 0; pass < 5 && !loops.empty(); ++pass) {
-    std::vector<Robust> keep;
-    int removed = 0;
+  const auto remove_outliers = [&] {
+    for (int pass = 0; pass < 5 && !loops.empty(); ++pass) {
+      std::vector<Robust> keep;
+      int removed = 0;
+      for (const Robust& l : loops) {
+        double r[3];
+        problem.EvaluateResidualBlock(l.id, false, nullptr, r, nullptr);
+        if (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > o.loop_outlier_chi2) {
+          problem.RemoveResidualBlock(l.id);
+          ++removed;
+          ++(l.observation ? res.observation_edges_removed : res.loop_edges_removed);
+        } else {
+          keep.push_back(l);
+        }
+      }
+      loops.swap(keep);
+      if (removed == 0) break;
+      ceres::Solve(so, &problem, &summary);
+      ++res.rounds;
+      report("outlier pass " + std::to_string(pass + 1) + ": " + std::to_string(removed) + " edges removed", true);
+    }
+  };
+  const auto finish = [&] {
+    res.loop_pairs.clear();
     for (const Robust& l : loops) {
-      double r[3];
-      problem.EvaluateResidualBlock(l.id, false, nullptr, r, nullptr);
-      if (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] > o.loop_outlier_chi2) {
-        problem.RemoveResidualBlock(l.id);
-        ++removed;
-        ++(l.observation ? res.observation_edges_removed : res.loop_edges_removed);
+      if (!l.observation) res.loop_pairs.emplace_back(std::min(l.a, l.b), std::max(l.a, l.b));
+    }
+    res.loop_edges = static_cast<int>(res.loop_pairs.size());
+    res.final_cost = summary.final_cost;
+    run.gated_left = static_cast<int>(gated.size());
+  };
+  remove_outliers();
+  finish();
+  std::vector<GraphRun> runs = {run};
+  if (!gated.empty() && o.late_loop_observations) {
+    report(std::to_string(gated.size()) + " of the EKF's loop observations never came within a loop radius: "
+           "added now", false);
+    std::vector<ceres::LossFunctionWrapper*> late;
+    for (const PoseGraphInput::Edge& e : gated) {
+      auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
+      if (add(e, w)) {
+        late.push_back(w);
       } else {
-        keep.push_back(l);
+        delete w;
       }
     }
-    loops.swap(keep);
-    if (removed == 0) break;
+    gated.clear();
     ceres::Solve(so, &problem, &summary);
     ++res.rounds;
-    report("outlier pass " + std::to_string(pass + 1) + ": " + std::to_string(removed) + " edges removed", true);
+    make_robust(late);
+    remove_outliers();
+    finish();
+    run.name = "gated, late observations";
+    runs.push_back(run);
   }
-  for (const Robust& l : loops) {
-    if (!l.observation) res.loop_pairs.emplace_back(std::min(l.a, l.b), std::max(l.a, l.b));
+  return runs;
+}
+
+// The robust cost (Ceres' convention: half the loss of the squared whitened
+// residual) of `edges` at poses x: robust edges with the loop edges' Cauchy
+// loss, the others plain or Huber, as in the graph. An invalid edge adds nothing.
+double Objective(const std::vector<std::array<double, 3>>& x, const std::vector<const PoseGraphInput::Edge*>& edges,
+                 const PoseGraphOptions& o) {
+  const ceres::CauchyLoss cauchy(o.loop_cauchy_sigma);
+  const ceres::HuberLoss huber(o.huber_sigma > 0 ? o.huber_sigma : 1.0);
+  double cost = 0;
+  for (const PoseGraphInput::Edge* e : edges) {
+    Eigen::Matrix3d L;
+    if (!SqrtInfo(e->covariance, &L)) continue;
+    double r[3];
+    RelativePoseError(e->X_ab, L)(x[e->a].data(), x[e->b].data(), r);
+    double rho[3] = {r[0] * r[0] + r[1] * r[1] + r[2] * r[2], 0, 0};
+    if (e->robust) {
+      cauchy.Evaluate(rho[0], rho);
+    } else if (o.huber_sigma > 0) {
+      huber.Evaluate(rho[0], rho);
+    }
+    cost += 0.5 * rho[0];
   }
-  res.loop_edges = static_cast<int>(res.loop_pairs.size());
-  res.final_cost = summary.final_cost;
-  for (int i = 0; i < n; ++i) res.poses.push_back({in.stamps_s[i], {x[i][0], x[i][1], NormalizeAngle(x[i][2])}});
+  return cost;
+}
+
+}  // namespace
+
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
+                                      const PoseGraphProgress& progress) {
+  OM_RETURN_IF_ERROR(o.Validate());
+  const int n = static_cast<int>(in.initial.size());
+  if (n == 0) return FailedPrecondition("pose graph: no nodes");
+  if (static_cast<int>(in.stamps_s.size()) != n || static_cast<int>(in.scans.size()) != n) {
+    return InvalidArgument("pose graph: stamps, initial poses and scans must have one entry per node");
+  }
+  OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, progress));
+  if (runs.size() > 1) {
+    // Some of the EKF's loops never came within reach of the graph's own
+    // (pose_graph.h): the graph again with every loop observation from the
+    // start; of the runs, the one with the lowest robust cost over the edges
+    // of them all is kept.
+    OM_ASSIGN_OR_RETURN(std::vector<GraphRun> ungated, RunGraph(in, o, false, [&](const std::string& line) {
+                          if (progress) progress("ungated run: " + line);
+                        }));
+    runs.push_back(std::move(ungated.front()));
+  }
+  size_t kept = 0;
+  if (runs.size() > 1) {
+    std::vector<const PoseGraphInput::Edge*> all;  // the input's edges and every run's loop edges, once
+    for (const auto& e : in.edges) all.push_back(&e);
+    std::set<std::tuple<int, int, double, double, double>> seen;
+    for (const GraphRun& r : runs) {
+      for (const PoseGraphInput::Edge& e : r.loops) {
+        if (seen.insert({e.a, e.b, e.X_ab.x, e.X_ab.y, e.X_ab.theta}).second) all.push_back(&e);
+      }
+    }
+    std::vector<double> cost;
+    std::string costs;
+    for (size_t k = 0; k < runs.size(); ++k) {
+      cost.push_back(Objective(runs[k].x, all, o));
+      if (cost[k] < cost[kept]) kept = k;
+      costs += (k ? ", " : "") + runs[k].name + " " + std::to_string(cost[k]);
+    }
+    if (progress) {
+      progress("robust cost over the " + std::to_string(all.size()) + " edges of " + std::to_string(runs.size()) +
+               " runs: " + costs + "; kept: " + runs[kept].name);
+    }
+  }
+  GraphRun& best = runs[kept];
+  PoseGraphResult res = std::move(best.res);
+  res.loop_observations_left_out = best.gated_left;
+  res.graph_runs = static_cast<int>(runs.size());
+  res.graph_run_kept = best.name;
+  for (int i = 0; i < n; ++i) {
+    res.poses.push_back({in.stamps_s[i], {best.x[i][0], best.x[i][1], NormalizeAngle(best.x[i][2])}});
+  }
   return res;
 }
 

@@ -63,6 +63,21 @@
 // At the end, robust edges (loops; observations unless `robust_observations`
 // is off) the optimum disagrees with (squared whitened residual over
 // `loop_outlier_chi2`) are removed and the graph solved again, until none is.
+// The EKF's loop observations (observation edges between nodes at least
+// `min_node_gap` apart) are gated (`gate_loop_observations`): when the filter
+// was metres off along a corridor its gate let aliases in, and as edges from
+// the start a few of them held the whole graph in a bend that the true
+// closures could not undo (ACES with twice the odometry noise: references of
+// nodes 125-128 re-observed from nodes 309-312, 7.35 m off; 2.37 m rms against
+// the corrected poses, 0.29 m gated). Each enters at the start of a local
+// round once the node it moves lies within that round's loop radius of where
+// it puts the node, as the graph's own loop matches must. Those that never do
+// (`late_loop_observations`; the EKF closes some loops the graph's searches do
+// not reach, Intel): the run goes on with them added (least squares for one
+// solve, then Cauchy, then the outlier passes), and the graph is also run
+// with every loop observation an edge from the start. Of these two or three
+// results the one with the lowest robust cost (Cauchy on robust edges) over
+// the edges of them all (the input's and every loop edge any run added) is kept.
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
@@ -116,6 +131,9 @@ struct PoseGraphOptions {
   int threads = 0;                    // threads for the loop and place searches' PSM matches (0 = all
                                       // the hardware has); the result does not depend on it
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
+  bool gate_loop_observations = true;  // the EKF's loop observations enter like loop matches, see above
+  bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
+                                       // too; the lowest robust cost wins (false: left out)
 
   Status Validate() const;
   template <typename V>
@@ -148,6 +166,8 @@ struct PoseGraphOptions {
     v("max_iterations", max_iterations, "iterations");
     v("threads", threads, "threads");
     v("odometry_floor_var", odometry_floor_var, "m^2 or rad^2");
+    v("gate_loop_observations", gate_loop_observations, "bool");
+    v("late_loop_observations", late_loop_observations, "bool");
   }
 };
 
@@ -164,7 +184,10 @@ struct PoseGraphResult {
   int place_matches = 0;          // place-search matches PSM accepted that passed the checks
   int place_loops = 0;            // of them kept (supported) and added as edges
   int grid_matches = 0;           // extra matches from the start grid
-  int rounds = 0;                 // optimisations run
+  int rounds = 0;                 // optimisations run (in the run kept)
+  int loop_observations_left_out = 0;  // EKF loop observations not in the run kept
+  int graph_runs = 1;             // runs compared (see above)
+  std::string graph_run_kept = "gated";  // "gated", "gated, late observations" or "ungated"
   double final_cost = 0;
 };
 

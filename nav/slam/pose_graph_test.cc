@@ -131,6 +131,38 @@ TEST(PoseGraph, NoisySquareLoopClosesWithinTheChainBound) {
       << "open chain ended " << open_end_error << " m off";
 }
 
+TEST(PoseGraph, AnEkfLoopBeyondTheLoopRadiusIsStillClosed) {
+  // The EKF's loop observation (an observation edge 40 nodes back) says the
+  // last node is back at the start, where the chain ends metres off: beyond
+  // the loop radius (1 m + 2 % of 20 m of path), so gated like the graph's own
+  // loop matches it never enters. Added late (least squares, then Cauchy), it
+  // closes the loop, and that run is kept over the gated one.
+  NoisyChain c = MakeSquare(3, 0.02, 0.06);
+  const int n = static_cast<int>(c.truth.size());
+  const Eigen::Matrix3d loop_cov = Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal();
+  c.input.edges.push_back({0, n - 1, c.truth[0].Between(c.truth[n - 1]), loop_cov, true, true});
+  const PoseGraphOptions o;
+  const double radius = o.loop_radius_m + o.loop_radius_per_m * 20.0;
+  const double open_end_error = TranslationDistance(c.input.initial.back(), c.truth.back());
+  ASSERT_GT(open_end_error, 1.5 * radius);
+  auto r = OptimizeGraph(c.input, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->graph_runs, 3);  // gated, gated with the late observation, ungated
+  EXPECT_NE(r->graph_run_kept, "gated");
+  EXPECT_EQ(r->loop_observations_left_out, 0);
+  EXPECT_EQ(r->observation_edges_removed, 0);
+  const double closed_tolerance = 4 * std::sqrt(1e-4) + 1e-3;  // m, 4 sigma of the loop edge
+  EXPECT_LE(TranslationDistance(r->poses.back().pose, c.truth.back()), closed_tolerance)
+      << "open chain ended " << open_end_error << " m off";
+  // Gated and never added late, the loop stays open.
+  PoseGraphOptions only_gated = o;
+  only_gated.late_loop_observations = false;
+  auto open = OptimizeGraph(c.input, only_gated);
+  ASSERT_TRUE(open.ok()) << open.status().message();
+  EXPECT_EQ(open->loop_observations_left_out, 1);
+  EXPECT_GT(TranslationDistance(open->poses.back().pose, c.truth.back()), radius);
+}
+
 TEST(PoseGraph, WrongLoopEdgeIsRemovedAndTheRightOneKept) {
   const double sxy = 0.02, sth = 0.01;
   NoisyChain c = MakeSquare(11, sxy, sth);
