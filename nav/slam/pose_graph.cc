@@ -189,6 +189,14 @@ Status PoseGraphOptions::Validate() const {
 
 namespace {
 
+// Nodes in range and distinct, a finite measurement, a positive-definite
+// covariance (its upper Cholesky factor of the inverse in *L).
+bool ValidEdge(const PoseGraphInput::Edge& e, int n, Eigen::Matrix3d* L = nullptr) {
+  Eigen::Matrix3d l;
+  return e.a != e.b && e.a >= 0 && e.b >= 0 && e.a < n && e.b < n && e.X_ab.IsFinite() &&
+         SqrtInfo(e.covariance, L ? L : &l);
+}
+
 // An observation edge between nodes at least min_node_gap apart: a loop the
 // EKF closed.
 bool LoopObservation(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
@@ -232,10 +240,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   std::vector<Robust> loops;  // every robust edge: loops and, optionally, observations
   auto add = [&](const PoseGraphInput::Edge& e, ceres::LossFunctionWrapper* wrapper = nullptr) {
     Eigen::Matrix3d L;
-    if (e.a == e.b || e.a < 0 || e.b < 0 || e.a >= n || e.b >= n || !e.X_ab.IsFinite() ||
-        !SqrtInfo(e.covariance, &L)) {
-      return false;
-    }
+    if (!ValidEdge(e, n, &L)) return false;
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseError, 3, 3, 3>(
         new RelativePoseError(e.X_ab, L));
     ceres::LossFunction* loss = nullptr;
@@ -253,7 +258,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   };
   std::vector<PoseGraphInput::Edge> gated;  // loop observations not yet in the graph
   for (const auto& e : in.edges) {
-    if (gate_loop_observations && LoopObservation(e, o)) {
+    if (gate_loop_observations && LoopObservation(e, o) && ValidEdge(e, n)) {
       gated.push_back(e);
     } else if (!add(e)) {
       return InvalidArgument("pose graph: an input edge is invalid");
