@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -35,14 +36,21 @@ struct Prepared {
   std::vector<Relation> relations;
   std::vector<Relation> loops;      // the pairs minutes apart
   std::vector<TimedPose> corrected; // the corrected poses (the absolute reference)
+  std::shared_ptr<void> remove_log; // removes `log` when the last copy goes
 };
 
 // The corrected log `name` with noisy odometry (the sigmas above times
 // `noise_scale`), and the reference relations.
 Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.0) {
   Prepared p;
-  const std::string plain = ::testing::TempDir() + "/" + name + "-corrected.clf";
-  p.log = ::testing::TempDir() + "/" + name + "-noisy.clf";
+  // Named after the test and the draw: ctest runs the tests of this file in
+  // parallel processes, which must not write each other's logs.
+  const std::string stem = ::testing::TempDir() + "/" +
+                           ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" + name + "-" +
+                           std::to_string(seed) + "-x" + std::to_string(noise_scale);
+  const std::string plain = stem + "-corrected.clf";
+  p.log = stem + "-noisy.clf";
+  p.remove_log = std::shared_ptr<void>(nullptr, [log = p.log](void*) { std::remove(log.c_str()); });
   const std::string cmd = "gzip -dc '" + CorrectedLog(name) + "' > '" + plain + "'";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(plain);
@@ -103,6 +111,8 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
   }
   p.relations.insert(p.relations.end(), p.loops.begin(), p.loops.end());
   for (const auto& [t, pose] : poses) p.corrected.push_back({t, pose});
+  in.close();
+  std::remove(plain.c_str());
   return p;
 }
 
