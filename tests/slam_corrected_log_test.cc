@@ -245,6 +245,42 @@ TEST(SlamCorrectedLog, OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheSt
   EXPECT_LT(RotationDistance(s.X_PC, *truth), 0.05);
 }
 
+TEST(SlamCorrectedLog, ABigTurnHalfARadianOffIsFoundFromTheWideStarts) {
+  // ACES with twice the noise, draw 2 of this generator, scans 168 -> 169: a
+  // 1.37 rad turn over 0.5 m that the odometry says is 1.92 rad. No start
+  // within PSM's orientation search of the odometry finds it (scan_odometry.h,
+  // "Wide turns"); from the odometry turned by 0.6-0.9 rad PSM lands 0.02-0.12 m
+  // and at most 0.02 rad from the true step. The step must be within 0.15 m
+  // and 0.05 rad of the corrected poses' step: the odometry is 0.45 m and 0.55 rad off.
+  const Prepared p = Prepare("aces", 2, 2.0);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/false);
+  ASSERT_TRUE(slam);
+  const auto& nodes = slam->nodes();
+  const int a = 168, b = 169;
+  ASSERT_GT(static_cast<int>(nodes.size()), b);
+  ASSERT_NEAR(p.relations[a].t1, nodes[a].stamp.seconds(), 1e-3);
+  ASSERT_NEAR(p.relations[a].t2, nodes[b].stamp.seconds(), 1e-3);
+  const Pose2 truth = p.relations[a].delta;
+  const Pose2 odom = nodes[a].X_OB.Between(nodes[b].X_OB);
+  ASSERT_GT(RotationDistance(odom, truth), 0.5);
+  ScanOdometryOptions options = LaserLogSlamOptions(/*for_pose_graph=*/true).steps;
+  ScanStepMatcher steps(options);
+  const ScanStep s = steps.Step(*nodes[a].scan, *nodes[b].scan, odom, nodes[b].odom_cov);
+  std::printf("true step %.3f %.3f %.3f, odometry %.3f %.3f %.3f, taken %.3f %.3f %.3f (guess %d, residual %.4f m)\n",
+              truth.x, truth.y, truth.theta, odom.x, odom.y, odom.theta, s.X_PC.x, s.X_PC.y, s.X_PC.theta, s.guess,
+              s.residual_m);
+  EXPECT_TRUE(s.matched);
+  EXPECT_GE(s.guess, 9);  // a wide start won
+  EXPECT_LT(TranslationDistance(s.X_PC, truth), 0.15);
+  EXPECT_LT(RotationDistance(s.X_PC, truth), 0.05);
+  // Without the wide starts the step is the odometry.
+  options.wide_turns = 0;
+  ScanStepMatcher narrow(options);
+  const ScanStep f = narrow.Step(*nodes[a].scan, *nodes[b].scan, odom, nodes[b].odom_cov);
+  EXPECT_FALSE(f.matched);
+  EXPECT_GT(RotationDistance(f.X_PC, truth), 0.5);
+}
+
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {
   // ACES, one scan per metre: the first revisit comes after 170 m and metres
   // of drift, in a corridor where PSM started 1 m along it fits as well. The

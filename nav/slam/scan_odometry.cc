@@ -26,6 +26,10 @@ Status ScanOdometryOptions::Validate() const {
                      spread_min_turn_rad)) {
     return InvalidArgument("scan odometry: spread of the guesses must be finite and >= 0");
   }
+  if (wide_turns < 0 || !(wide_turn_rad > 0) || !(wide_turn_min_rad >= 0) ||
+      !std::isfinite(wide_turn_rad + wide_turn_min_rad)) {
+    return InvalidArgument("scan odometry: wide_turns must be >= 0, wide_turn > 0 and wide_turn_min >= 0");
+  }
   if (!(select_residual_sigma_m > 0) || !(select_odometry_sigma_m > 0) || !(select_odometry_fraction >= 0) ||
       !std::isfinite(select_residual_sigma_m + select_odometry_sigma_m + select_odometry_fraction)) {
     return InvalidArgument("scan odometry: select sigmas must be > 0 and the fraction >= 0");
@@ -163,6 +167,18 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     guesses.push_back({o.x, o.y + dxy, o.theta});
     guesses.push_back({o.x, o.y - dxy, o.theta});
     try_guesses(kBaseGuesses);
+  }
+  // A big trusted turn with no match in the gate yet: starts turned further,
+  // whose matches count only inside the gate.
+  if (trusted && !best_in_gate && options_.wide_turns > 0 && std::abs(o.theta) >= options_.wide_turn_min_rad) {
+    const int first = static_cast<int>(guesses.size());
+    for (int k = 1; k <= options_.wide_turns; ++k) {
+      guesses.push_back({o.x, o.y, NormalizeAngle(o.theta - k * options_.wide_turn_rad)});
+      guesses.push_back({o.x, o.y, NormalizeAngle(o.theta + k * options_.wide_turn_rad)});
+    }
+    const std::optional<ScanStep> outside = best;
+    try_guesses(first);
+    best = outside;
   }
   // A match the odometry allows wins; a match it does not is used only when
   // the odometry's own guess went astray too (then the odometry was wrong).

@@ -54,6 +54,20 @@
 // large (the biased-odometry draws: ACES steps more than 0.15 m or 0.03 rad
 // off 37 -> 31 of 439, summed heading error 1.46 -> 0.69 rad; Intel 75 -> 53
 // of 909; with the prior below).
+// Wide turns: when the odometry is trusted, turns at least `wide_turn_min_rad`
+// and no match has landed in its gate after the spread starts, PSM also starts
+// from the odometry turned by +-k * `wide_turn_rad` (k = 1..`wide_turns`), and
+// their matches count only inside the gate. Reason: a big turn whose odometry is
+// half a radian off lies outside the orientation search of every start above
+// (ACES with twice the noise of the tests' generator, draw 2, step 168 -> 169:
+// odometry -1.92 rad, the corrected poses -1.37 rad; from the odometry turned by
+// 0.6-0.9 rad PSM lands 0.02-0.12 m and at most 0.02 rad from the true step).
+// The step was the odometry fallback, 0.55 rad wrong, and the first loop
+// stayed 9.7 m open (graph, 9.70 -> 0.91 m rms against the corrected poses).
+// Counted outside the gate too, as spread starts are, they changed which match
+// won three ACES x3 steps where the odometry's own start went astray, and that
+// map went 0.63 -> 0.80 m rms. Smaller turns are left alone: counted outside the
+// gate too and at every turn, they took the MIT graph from 0.0277 to 0.185 m.
 // In a corridor PSM cannot measure the motion along it (its covariance says
 // so, psm.h); the step then is fused (information form) with a translation
 // prior with `corridor_prior_sigma_m` per axis and no information on the
@@ -119,6 +133,10 @@ struct ScanOdometryOptions {
   double spread_fraction = 0.1;           // ... plus this fraction of the odometry turn / step
   double spread_min_step_m = 0.4;         // m, spread only steps this long ...
   double spread_min_turn_rad = 0.25;      // rad, ... or turns this large (or with no match in the gate)
+  int wide_turns = 2;                     // a big turn with no match in the gate: starts turned by
+                                          // +-k * wide_turn_rad, k = 1..wide_turns (0 = none) ...
+  double wide_turn_rad = 0.35;            // rad (PSM's orientation search spans about this either way) ...
+  double wide_turn_min_rad = 0.5;         // rad, ... where the odometry turns at least this
   bool bridge_outliers = true;            // match across a scan that fits badly, see above
   double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
   double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
@@ -146,6 +164,9 @@ struct ScanOdometryOptions {
     v("spread_fraction", spread_fraction, "fraction of the step");
     v("spread_min_step", spread_min_step_m, "m");
     v("spread_min_turn", spread_min_turn_rad, "rad");
+    v("wide_turns", wide_turns, "starts each way");
+    v("wide_turn", wide_turn_rad, "rad");
+    v("wide_turn_min", wide_turn_min_rad, "rad");
     v("bridge_outliers", bridge_outliers, "bool");
     v("bridge_residual", bridge_residual_m, "m");
     v("bridge_ratio", bridge_ratio, "fraction of the residual");
@@ -156,7 +177,8 @@ struct ScanStep {
   Pose2 X_PC;            // current base in the previous scan's base (m, rad)
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // of (x m, y m, theta rad)
   bool matched = false;  // false: odometry fallback
-  int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion, 3-8 spread
+  int guess = -1;        // which guess won: 0 odometry, 1 constant velocity, 2 no motion, 3-8 spread,
+                         // then the wide turns
   bool odometry_trusted = false;  // the odometry gate and corridor prior applied
   double residual_m = 0; // m, PSM's mean |range residual| of the winner
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
