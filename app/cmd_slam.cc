@@ -140,7 +140,9 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     run.loops = g.loop_pairs;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
-        {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"loop_edges", g.loop_edges}, {"loop_edges_removed", g.loop_edges_removed}, {"loop_observations_left_out", g.loop_observations_left_out}, {"graph_runs", g.graph_runs}, {"graph_run_kept", g.graph_run_kept},
+        {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"loop_edges", g.loop_edges},
+        {"loop_edges_removed", g.loop_edges_removed}, {"loop_observations_left_out", g.loop_observations_left_out},
+        {"graph_runs", g.graph_runs}, {"graph_run_kept", g.graph_run_kept},
         {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},
         {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
         {"place_matches", g.place_matches}, {"place_loops", g.place_loops},
