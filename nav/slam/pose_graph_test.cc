@@ -296,6 +296,13 @@ TEST(PoseGraph, RejectsInvalidInput) {
   in.scans = {nullptr, nullptr};
   in.edges.push_back({0, 1, Pose2{1, 0, 0}, Eigen::Matrix3d::Zero(), false});
   EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // singular covariance
+  // An EKF loop observation (gated, not added at the start) is checked too.
+  PoseGraphInput chain = MakeSquare(5, 0.02, 0.01).input;
+  const int last = static_cast<int>(chain.initial.size()) - 1;
+  chain.edges.push_back({0, last, Pose2{std::nan(""), 0, 0}, Eigen::Matrix3d::Identity(), true, true});
+  const auto nan_observation = OptimizeGraph(chain, PoseGraphOptions{});
+  ASSERT_FALSE(nan_observation.ok());
+  EXPECT_EQ(nan_observation.status().code(), StatusCode::kInvalidArgument);
   PoseGraphOptions bad;
   bad.loop_radius_m = 0;
   EXPECT_FALSE(bad.Validate().ok());

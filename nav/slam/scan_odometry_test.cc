@@ -135,6 +135,13 @@ TEST(ScanOdometryOptions, RejectsBadGates) {
   o = {};
   o.select_residual_sigma_m = 0;
   EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.wide_turns = -1;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.wide_turn_rad = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(o.Validate().ok());
+  EXPECT_TRUE(ScanOdometryOptions{}.Validate().ok());
 }
 
 }  // namespace
