@@ -317,10 +317,9 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // pass from metres along a corridor (ACES x2 of scripts/carmen_corrected_relations.py:
   // nodes 125-128 from 309-312, 7.35 m off). As edges from the start they held
   // the graph in a bend the true closures could not undo. Gated like the
-  // graph's own loop matches they do not enter (pose_graph.h). Measured on
-  // draws 1-10 of this generator at twice the noise: 0.35 / 0.49 m rms on
-  // draws 3 and 6 against 3.7 / 2.4 m ungated; draws 2 and 5 leave the first
-  // loop open either way (8.8-9.7 m), the other six are within 0.07 m of each other.
+  // graph's own loop matches they do not enter (pose_graph.h). Measured: 0.35
+  // / 0.49 m rms on draws 3 and 6 of this generator at twice the noise against
+  // 3.7 / 2.4 m ungated (docs/slam.md has all ten draws, some worse gated).
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
   for (uint64_t seed : {3, 6}) {
