@@ -332,39 +332,39 @@ Status RunTrajectoryError(const SlamArgs& a) {
                           {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}}});
 }
 
+// The options every SLAM command takes: the log, the back end, the range gate
+// and --json.
+void AddRunOptions(CLI::App* cmd, SlamArgs& a, const std::string& json_help) {
+  cmd->add_option("--log", a.log, "omnimerge or CARMEN log")->required();
+  cmd->add_option("--backend", a.backend, "ekf | graph | scan")->capture_default_str();
+  cmd->add_option("--max-range", a.max_range_m, "m, range gate")->capture_default_str();
+  cmd->add_flag("--json", a.json, json_help);
+}
+
 void Add(CommandContext& ctx) {
   auto a = std::make_shared<SlamArgs>();
   CLI::App* cmd = ctx.root.add_subcommand("slam", "EKF SLAM over reference scans (PSM) on a recorded run");
-  cmd->add_option("--log", a->log, "omnimerge or CARMEN log")->required();
+  AddRunOptions(cmd, *a, "pretty-print the result");
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--backend", a->backend, "ekf | graph | scan")->capture_default_str();
-  cmd->add_option("--max-range", a->max_range_m, "m, range gate")->capture_default_str();
-  cmd->add_flag("--json", a->json, "pretty-print the result");
   ctx.OnRun(cmd, [a] { return RunSlamCommand(*a); });
 
   auto b = std::make_shared<SlamArgs>();
   CLI::App* rel = ctx.Group("eval", "Evaluate against reference data")
                       ->add_subcommand("relations", "Kümmerle et al. 2009 relations metric of SLAM on a log");
-  rel->add_option("--log", b->log, "omnimerge or CARMEN log")->required();
+  AddRunOptions(rel, *b, "pretty-print the JSON");
   rel->add_option("--relations", b->relations, "relations file (t1 t2 dx dy dz roll pitch yaw)")
       ->required();
-  rel->add_option("--backend", b->backend, "ekf | graph | scan")->capture_default_str();
-  rel->add_option("--max-range", b->max_range_m, "m, range gate")->capture_default_str();
-  rel->add_flag("--json", b->json, "pretty-print the JSON");
   ctx.OnRun(rel, [b] { return RunRelations(*b); });
 
   auto c = std::make_shared<SlamArgs>();
   CLI::App* ate = ctx.Group("eval", "Evaluate against reference data")
                       ->add_subcommand("trajectory", "Absolute trajectory error of SLAM on a log against a reference");
-  ate->add_option("--log", c->log, "omnimerge or CARMEN log")->required();
+  AddRunOptions(ate, *c, "pretty-print the JSON");
   ate->add_option("--reference", c->reference,
                   "reference trajectory: an omnimerge trajectory file, or a CARMEN log whose laser lines hold "
                   "the reference poses (a corrected log)")
       ->required();
-  ate->add_option("--backend", c->backend, "ekf | graph | scan")->capture_default_str();
-  ate->add_option("--max-range", c->max_range_m, "m, range gate")->capture_default_str();
   ate->add_option("--picture", c->picture, "write a PNG: the reference and the aligned estimate");
-  ate->add_flag("--json", c->json, "pretty-print the JSON");
   ctx.OnRun(ate, [c] { return RunTrajectoryError(*c); });
 }
 
