@@ -114,6 +114,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"grid_searches", st.grid_searches},
               {"step_fallbacks", st.step_fallbacks},
               {"step_bridges", st.step_bridges},
+              {"step_sparse", st.step_sparse},
               {"place_closures", st.place_closures},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
@@ -140,7 +141,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     run.loops = g.loop_pairs;
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
-        {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"loop_edges", g.loop_edges},
+        {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"sparse_steps", g.sparse_steps},
+        {"loop_edges", g.loop_edges},
         {"loop_edges_removed", g.loop_edges_removed}, {"loop_observations_left_out", g.loop_observations_left_out},
         {"graph_runs", g.graph_runs}, {"graph_run_kept", g.graph_run_kept},
         {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},

@@ -125,9 +125,11 @@ struct Errors {
 
 // The EKF over the prepared log as `omnimerge slam` runs it, alone or for the
 // pose graph (LaserLogSlamOptions), keeping the scans either way.
-std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true) {
+// `sparse_steps` false: without the retry with fewer points (scan_odometry.h).
+std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
+  if (!sparse_steps) o.steps.sparse_min_points = 0;
   o.place_search = o.place_search && place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
@@ -139,14 +141,16 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
 }
 
 // EKF, then the pose graph, on the prepared log; the relation errors.
-Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}) {
+Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
-  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
   if (ekf.ok()) e.ekf = *ekf;
-  auto g = OptimizePoseGraph(*slam, graph_options);
+  PoseGraphOptions go = graph_options;
+  if (!sparse_steps) go.steps.sparse_min_points = 0;
+  auto g = OptimizePoseGraph(*slam, go);
   EXPECT_TRUE(g.ok()) << g.status().message();
   if (!g.ok()) return e;
   auto all = EvaluateRelations(g->poses, p.relations);
@@ -273,22 +277,66 @@ TEST(SlamCorrectedLog, ABigTurnHalfARadianOffIsFoundFromTheWideStarts) {
   EXPECT_GE(s.guess, 9);  // a wide start won
   EXPECT_LT(TranslationDistance(s.X_PC, truth), 0.15);
   EXPECT_LT(RotationDistance(s.X_PC, truth), 0.05);
-  // Without the wide starts the step is the odometry.
+  // Without the wide starts (and without the retry with fewer points, which
+  // then lands 0.38 m off the step) the step is the odometry.
   options.wide_turns = 0;
-  ScanStepMatcher narrow(options);
-  const ScanStep f = narrow.Step(*nodes[a].scan, *nodes[b].scan, odom, nodes[b].odom_cov);
+  options.sparse_min_points = 0;
+  const ScanStep f = ScanStepMatcher(options).Step(*nodes[a].scan, *nodes[b].scan, odom, nodes[b].odom_cov);
   EXPECT_FALSE(f.matched);
   EXPECT_GT(RotationDistance(f.X_PC, truth), 0.5);
+}
+
+TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
+  // Intel, one scan per metre: steps 890 -> 898 run down a corridor about
+  // 1.3 m wide (median range 0.65 m). A metre on, most of the walls the
+  // previous scan saw beside it are behind the laser's 180 degrees: PSM keeps
+  // 18-29 points for the translation (it needs 30) or 22 % overlap (it needs
+  // 25 %) and refuses. As odometry fallbacks those steps are hinges that loop
+  // matches bend: on this generator's draw 4, matches to a place 4.7 m along
+  // another corridor pulled the tail 5.8 m off and the map was 0.70 m rms.
+  // The retry with fewer points (scan_odometry.h) matches each within 0.15 m
+  // and 0.05 rad of the corrected poses' step (measured: 0.09 m and 0.024 rad
+  // at most on this draw, 0.12 m and 0.034 rad on draws 6 and 9), and the map
+  // closes: 0.09 m rms.
+  const Prepared p = Prepare("intel", 4);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/false);
+  ASSERT_TRUE(slam);
+  const auto& nodes = slam->nodes();
+  ASSERT_GT(nodes.size(), 899u);
+  ScanOdometryOptions options = LaserLogSlamOptions(/*for_pose_graph=*/true).steps;
+  ScanStepMatcher steps(options);
+  options.sparse_min_points = 0;
+  ScanStepMatcher strict(options);
+  int sparse = 0;
+  for (int i = 886; i <= 898; ++i) {
+    SCOPED_TRACE("step to node " + std::to_string(i));
+    const Relation& truth = p.relations[i - 1];
+    ASSERT_NEAR(truth.t1, nodes[i - 1].stamp.seconds(), 1e-3);
+    ASSERT_NEAR(truth.t2, nodes[i].stamp.seconds(), 1e-3);
+    const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
+    const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
+    const ScanStep f = strict.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
+    EXPECT_TRUE(s.matched);
+    EXPECT_LT(TranslationDistance(s.X_PC, truth.delta), 0.15);
+    EXPECT_LT(RotationDistance(s.X_PC, truth.delta), 0.05);
+    EXPECT_EQ(s.sparse, !f.matched);  // the retry runs only where PSM refused every start
+    sparse += s.sparse;
+  }
+  EXPECT_GE(sparse, 6);
+  const Errors closed = RunGraph(p), bent = RunGraph(p, {}, /*sparse_steps=*/false);
+  EXPECT_LT(closed.absolute.rmse_m, 0.2);
+  EXPECT_GT(bent.absolute.rmse_m, 0.4);
 }
 
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {
   // ACES, one scan per metre: the first revisit comes after 170 m and metres
   // of drift, in a corridor where PSM started 1 m along it fits as well. The
   // neighbours' matches (4 nodes each side) pick the true alias. Measured on
-  // draws 1-8: loops 0.05-0.39 m with the disambiguation; 7 of 8 draws stay
-  // 2.6-9.7 m open when every ambiguous match is refused (draw 2: 9.7 m) and
-  // the EKF's loop observations are edges from the start. (With them gated,
-  // pose_graph.h, draw 2 closes even then: 0.48 m rms, loops 0.06 m.)
+  // draws 1-8: loops 0.04-0.06 m with the disambiguation; 6 of 8 draws stay
+  // 3.4-7.4 m open when every ambiguous match is refused and the EKF's loop
+  // observations are edges from the start (draw 1: 4.5 m, 2.8 m rms). (Draw
+  // 2, 9.7 m open that way before the retry with fewer points of
+  // scan_odometry.h, now closes.)
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
@@ -304,9 +352,9 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     // script's four: docs/slam.md, "The map as a whole"), and 4.5 m with the
     // first loop open (below).
     EXPECT_LT(e.absolute.rmse_m, 0.5);
-    if (seed == 2) {
+    if (seed == 1) {
       const Errors open = RunGraph(p, refuse_ambiguous);
-      EXPECT_GT(open.loops.translational_error_mean, 5.0);
+      EXPECT_GT(open.loops.translational_error_mean, 3.0);
       EXPECT_GT(open.absolute.rmse_m, 2.0);
     }
   }
@@ -317,12 +365,13 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // pass from metres along a corridor (ACES x2 of scripts/carmen_corrected_relations.py:
   // nodes 125-128 from 309-312, 7.35 m off). As edges from the start they held
   // the graph in a bend the true closures could not undo. Gated like the
-  // graph's own loop matches they do not enter (pose_graph.h). Measured: 0.35
-  // / 0.49 m rms on draws 3 and 6 of this generator at twice the noise against
-  // 3.7 / 2.4 m ungated (docs/slam.md has all ten draws, some worse gated).
+  // graph's own loop matches they do not enter (pose_graph.h). Measured: 0.43
+  // m rms on draw 3 of this generator at twice the noise against 3.2 m ungated
+  // (docs/slam.md has all ten draws, some worse gated; draw 6, 2.4 m ungated
+  // before the retry with fewer points of scan_odometry.h, bends no more).
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
-  for (uint64_t seed : {3, 6}) {
+  for (uint64_t seed : {3}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed, 2.0);
     const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);

@@ -650,6 +650,7 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
       const ScanStep st = steps_.Step(*last_scan_, scan, X_OB_last_node_.Between(X_OB_), oc);
       if (!st.matched) ++stats_.step_fallbacks;
       if (st.bridged) ++stats_.step_bridges;
+      if (st.sparse) ++stats_.step_sparse;
       PredictStep(st.X_PC, st.covariance);
       step_m = TranslationDistance(st.X_PC, Pose2::Identity());
     }

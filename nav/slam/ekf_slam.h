@@ -306,6 +306,7 @@ struct EkfSlamStats {
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
+  int64_t step_sparse = 0;         // scan_prediction steps matched on fewer points (scan_odometry.h)
   int64_t place_closures = 0;      // place-search hypotheses confirmed and tried (place_search)
   std::map<std::string, int64_t> match_failures;  // outcome name -> count
 };

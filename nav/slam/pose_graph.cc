@@ -566,7 +566,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   // Consecutive steps; the initial poses are the chained steps (the EKF's
   // poses would carry its own mistakes into the start of the optimisation).
   ScanStepMatcher matcher(o.steps);
-  int odometry = 0, steps = 0, bridged = 0;
+  int odometry = 0, steps = 0, bridged = 0, sparse = 0;
   in.initial.push_back(nodes[0].X_MB);
   for (int i = 1; i < n; ++i) {
     const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
@@ -582,6 +582,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     if (s.matched) {
       ++steps;
       bridged += s.bridged ? 1 : 0;
+      sparse += s.sparse ? 1 : 0;
     } else {
       ++odometry;
     }
@@ -602,6 +603,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   res.odometry_edges = odometry;
   res.step_edges = steps;
   res.bridged_steps = bridged;
+  res.sparse_steps = sparse;
   res.observation_edges = observations;
   return res;
 }

@@ -175,7 +175,8 @@ struct PoseGraphResult {
   std::vector<TimedPose> poses;   // per node, X_MB
   int odometry_edges = 0;         // consecutive edges from wheel odometry (no match accepted)
   int step_edges = 0;             // consecutive edges from scan matching
-  int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h)
+  int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h) ...
+  int sparse_steps = 0;           // ... and matched on fewer points (scan_odometry.h)
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   std::vector<std::pair<int, int>> loop_pairs;  // nodes (older, newer) of those loop_edges
   int loop_edges_removed = 0;     // dropped as outliers

@@ -1,6 +1,7 @@
 #include "nav/slam/scan_odometry.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -34,6 +35,11 @@ Status ScanOdometryOptions::Validate() const {
       !std::isfinite(select_residual_sigma_m + select_odometry_sigma_m + select_odometry_fraction)) {
     return InvalidArgument("scan odometry: select sigmas must be > 0 and the fraction >= 0");
   }
+  if (sparse_min_points < 0 || !(sparse_min_overlap >= 0 && sparse_min_overlap <= 1) ||
+      !(sparse_max_residual_m > 0)) {
+    return InvalidArgument(
+        "scan odometry: sparse_min_points must be >= 0, sparse_min_overlap in [0, 1] and sparse_max_residual > 0");
+  }
   if (!(bridge_residual_m > 0) || !(bridge_ratio > 0 && bridge_ratio <= 1)) {
     return InvalidArgument("scan odometry: bridge_residual must be > 0 and bridge_ratio in (0, 1]");
   }
@@ -49,7 +55,12 @@ double StepSelectionScore(const ScanStep& match, const Pose2& odom, const ScanOd
 }
 
 ScanStepMatcher::ScanStepMatcher(const ScanOdometryOptions& options)
-    : options_(options), psm_(options.psm) {}
+    : options_(options), psm_(options.psm), sparse_psm_([&] {
+        PsmOptions p = options.psm;
+        p.min_points = std::min(p.min_points, std::max(1, options.sparse_min_points));
+        p.min_overlap = std::min(p.min_overlap, options.sparse_min_overlap);
+        return p;
+      }()) {}
 
 ScanStep StepFromMatch(const PsmMatch& m) {
   ScanStep s;
@@ -128,7 +139,9 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   std::optional<ScanStep> best, best_in_gate;
   bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
   const auto score = [&](const ScanStep& s) { return StepSelectionScore(s, guesses[0], options_); };
-  const auto try_guesses = [&](int from) {
+  // `sparse`: the retry with fewer points required (sparse_psm_), whose
+  // matches count only inside the gate and fitting well.
+  const auto try_guesses = [&](int from, bool sparse = false) {
     for (int g = from; g < static_cast<int>(guesses.size()); ++g) {
       if (g == 1 && !last_step_) continue;
       bool dup = false;  // the same guess twice gives the same answer
@@ -137,15 +150,17 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
                       RotationDistance(guesses[g], guesses[h]) < 0.01);
       }
       if (dup) continue;
-      const PsmMatch m = psm_.Match(ref, cur, guesses[g]);
+      const PsmMatch m = (sparse ? sparse_psm_ : psm_).Match(ref, cur, guesses[g]);
       const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
-      if (g == 0) odometry_guess_in_gate = in_gate;
+      if (g == 0 && !sparse) odometry_guess_in_gate = in_gate;
       // A spread start's match outside the gate says nothing against the
       // odometry, but it competes when the odometry's own start went astray
       // (the `best` slot below is used only then).
       if (!m.ok()) continue;
+      if (sparse && (!in_gate || m.mean_residual_m > options_.sparse_max_residual_m)) continue;
       ScanStep s = StepFromMatch(m);
       s.guess = g;
+      s.sparse = sparse;
       std::optional<ScanStep>& slot = in_gate ? best_in_gate : best;
       const bool by_score = in_gate && options_.select_by_odometry;
       if (!slot || (by_score ? score(s) < score(*slot) - 1e-9 : s.residual_m < slot->residual_m - 1e-6)) slot = s;
@@ -186,6 +201,13 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     best = best_in_gate;
   } else if (odometry_guess_in_gate) {
     best.reset();
+  }
+  // Still nothing: a trusted step may have too little in common for PSM's
+  // thresholds (long steps in a narrow corridor); the same starts again with
+  // fewer points required.
+  if (!best && trusted && options_.sparse_min_points > 0) {
+    try_guesses(0, true);
+    best = best_in_gate;
   }
   if (best && best->corridor) {
     Pose2 prior = last_step_.value_or(odom);

@@ -95,6 +95,24 @@
 // 0.02 m) bridged 12 Intel steps across big turns, where a pair two scans
 // apart fits a smaller common part better, and one draw's EKF went 0.056 ->
 // 0.115 m.
+// Fewer points: when the odometry is trusted and no start gave a match the
+// gate allows (refused, or refused near the odometry), the same starts run
+// again through PSM needing only `sparse_min_points` points and
+// `sparse_min_overlap` overlap; a match counts only inside the gate and with a
+// mean residual of `sparse_max_residual_m` at most (half of PSM's own bound:
+// on few points a poor fit is less likely the step). Reason: a metre-long
+// step down a corridor 1.3 m wide (the subsampled Intel log's last ten
+// metres) leaves the walls the previous scan saw beside it behind the laser's
+// 180 degrees; PSM keeps 18-29 points for the translation or 16-22 % overlap
+// and refuses, though its answer is within 0.12 m and 0.035 rad of the
+// corrected poses. As fallbacks, eight such steps in a row were a hinge that
+// matches to a place 4.7 m along another corridor bent: the tail 5.8 m off,
+// the map 0.70 m rms. Over 30 draws of the tests' generator the Intel graph
+// went from 5 maps over 0.4 m rms (0.45-0.70) to none (0.08-0.11 m); ACES
+// stayed as it was (mean 0.273 -> 0.277 m, 1 -> 2 over 0.4 m). Without the
+// residual bound ACES had 6 over 0.4 m: its four such steps (doorways) fit
+// at 0.033-0.057 m and the graph settled elsewhere. Test:
+// LongStepsDownANarrowCorridorAreMatchedOnFewerPoints.
 // When no guess gives an accepted match, or none the odometry allows while
 // PSM from the odometry ended near it (refused for overlap, say), the step
 // is the odometry increment, `matched` false, with the
@@ -137,6 +155,10 @@ struct ScanOdometryOptions {
                                           // +-k * wide_turn_rad, k = 1..wide_turns (0 = none) ...
   double wide_turn_rad = 0.35;            // rad (PSM's orientation search spans about this either way) ...
   double wide_turn_min_rad = 0.5;         // rad, ... where the odometry turns at least this
+  int sparse_min_points = 15;             // bins; a trusted step with no accepted match is tried again
+                                          // with PSM needing only this many (0 = off) ...
+  double sparse_min_overlap = 0.15;       // ... and this overlap, inside the odometry gate only, ...
+  double sparse_max_residual_m = 0.04;    // m, ... fitting to this mean residual at most
   bool bridge_outliers = true;            // match across a scan that fits badly, see above
   double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
   double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
@@ -167,6 +189,9 @@ struct ScanOdometryOptions {
     v("wide_turns", wide_turns, "starts each way");
     v("wide_turn", wide_turn_rad, "rad");
     v("wide_turn_min", wide_turn_min_rad, "rad");
+    v("sparse_min_points", sparse_min_points, "bins");
+    v("sparse_min_overlap", sparse_min_overlap, "fraction");
+    v("sparse_max_residual", sparse_max_residual_m, "m");
     v("bridge_outliers", bridge_outliers, "bool");
     v("bridge_residual", bridge_residual_m, "m");
     v("bridge_ratio", bridge_ratio, "fraction of the residual");
@@ -184,6 +209,7 @@ struct ScanStep {
   bool corridor = false; // PSM's corridor heuristic fired (the prior was fused in Step)
   double overlap = 0;    // PSM's matched fraction of the smaller scan's valid bins
   bool bridged = false;  // matched against the scan before ref (ref fit badly), see above
+  bool sparse = false;   // matched by the retry with fewer points (sparse_min_points), see above
 };
 
 // A PSM match as a step (matched, its pose, covariance, residual, overlap).
@@ -218,6 +244,7 @@ class ScanStepMatcher {
 
   ScanOdometryOptions options_;
   PolarScanMatcher psm_;
+  PolarScanMatcher sparse_psm_;     // psm_ with sparse_min_points and sparse_min_overlap
   std::optional<Pose2> last_step_;  // the previous matched step; none after a fallback
   Eigen::Matrix3d last_step_cov_ = Eigen::Matrix3d::Identity();  // its covariance
   double last_residual_m_ = 0;      // m, its PSM mean residual

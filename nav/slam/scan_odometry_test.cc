@@ -141,6 +141,18 @@ TEST(ScanOdometryOptions, RejectsBadGates) {
   o = {};
   o.wide_turn_rad = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.sparse_min_points = -1;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.sparse_min_overlap = 1.5;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.sparse_max_residual_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.sparse_min_points = 0;  // off
+  EXPECT_TRUE(o.Validate().ok());
   EXPECT_TRUE(ScanOdometryOptions{}.Validate().ok());
 }
 
