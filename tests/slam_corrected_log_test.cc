@@ -292,8 +292,8 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
   // previous scan saw beside it are behind the laser's 180 degrees: PSM keeps
   // 18-29 points for the translation (it needs 30) or 22 % overlap (it needs
   // 25 %) and refuses. As odometry fallbacks those steps are hinges that loop
-  // matches bend: on this generator's draw 4, matches to a place 4.7 m along
-  // another corridor pulled the tail 5.8 m off and the map was 0.70 m rms.
+  // matches bend: on this generator's draw 4, matches to a look-alike place
+  // 4.7 m away pulled the tail 5.8 m off and the map was 0.70 m rms.
   // The retry with fewer points (scan_odometry.h) matches each within 0.15 m
   // and 0.05 rad of the corrected poses' step (measured: 0.09 m and 0.024 rad
   // at most on this draw, 0.12 m and 0.034 rad on draws 6 and 9), and the map
@@ -371,14 +371,11 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // before the retry with fewer points of scan_odometry.h, bends no more).
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
-  for (uint64_t seed : {3}) {
-    SCOPED_TRACE("noise seed " + std::to_string(seed));
-    const Prepared p = Prepare("aces", seed, 2.0);
-    const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
-    EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
-    EXPECT_LT(gated.absolute.rmse_m, 0.6);
-    EXPECT_GT(bent.absolute.rmse_m, 2.0);
-  }
+  const Prepared p = Prepare("aces", 3, 2.0);
+  const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
+  EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
+  EXPECT_LT(gated.absolute.rmse_m, 0.6);
+  EXPECT_GT(bent.absolute.rmse_m, 2.0);
 }
 
 TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {

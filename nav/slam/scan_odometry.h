@@ -103,11 +103,11 @@
 // on few points a poor fit is less likely the step). Reason: a metre-long
 // step down a corridor 1.3 m wide (the subsampled Intel log's last ten
 // metres) leaves the walls the previous scan saw beside it behind the laser's
-// 180 degrees; PSM keeps 18-29 points for the translation or 16-22 % overlap
-// and refuses, though its answer is within 0.12 m and 0.035 rad of the
-// corrected poses. As fallbacks, eight such steps in a row were a hinge that
-// matches to a place 4.7 m along another corridor bent: the tail 5.8 m off,
-// the map 0.70 m rms. Over 30 draws of the tests' generator the Intel graph
+// 180 degrees; PSM keeps 18-29 points for the translation or 22 % overlap
+// (it needs 30 and 25 %) and refuses, though its answer is within 0.12 m and
+// 0.035 rad of the corrected poses. As fallbacks, eight such steps in a row
+// were a hinge that matches to a look-alike place 4.7 m away bent: the tail
+// 5.8 m off, the map 0.70 m rms. Over 30 draws of the tests' generator the Intel graph
 // went from 5 maps over 0.4 m rms (0.45-0.70) to none (0.08-0.11 m); ACES
 // stayed as it was (mean 0.273 -> 0.277 m, 1 -> 2 over 0.4 m). Without the
 // residual bound ACES had 6 over 0.4 m: its four such steps (doorways) fit
