@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <set>
 #include <string>
 #include <tuple>
@@ -203,13 +204,14 @@ bool LoopObservation(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
   return e.observation && e.robust && std::abs(e.a - e.b) >= o.min_node_gap;
 }
 
-// One optimisation of the graph from its initial poses: the place search, the
-// local rounds, the outlier passes. With `gate_loop_observations` the EKF's
-// loop observations are not edges from the start: each enters at the start of
-// a local round once it moves its newer node no further from the graph's
-// estimate than that round's loop radius; those that never do are added at
-// the end (least squares for one solve, then Cauchy, then the outlier passes
-// again), and the run before that is returned too.
+// The loss of an edge in the graph: Cauchy on robust edges (loops, robust
+// observations), Huber or none (plain least squares) on the others.
+std::unique_ptr<ceres::LossFunction> EdgeLoss(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
+  if (e.robust) return std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_sigma);
+  if (o.huber_sigma > 0) return std::make_unique<ceres::HuberLoss>(o.huber_sigma);
+  return nullptr;
+}
+
 struct GraphRun {
   std::string name;                      // which run (pose_graph.h)
   std::vector<std::array<double, 3>> x;  // X_MB per node as (x m, y m, theta rad)
@@ -217,6 +219,14 @@ struct GraphRun {
   std::vector<PoseGraphInput::Edge> loops;  // every loop edge added (place search, local rounds)
   int gated_left = 0;                       // loop observations left out
 };
+
+// One optimisation of the graph from its initial poses: the place search, the
+// local rounds, the outlier passes. With `gate_loop_observations` the EKF's
+// loop observations are not edges from the start: each enters at the start of
+// a local round once it moves its newer node no further from the graph's
+// estimate than that round's loop radius; those that never do are added at
+// the end (least squares for one solve, then Cauchy, then the outlier passes
+// again), and the run before that is returned too.
 
 Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
                                        bool gate_loop_observations, const PoseGraphProgress& progress) {
@@ -243,14 +253,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
     if (!ValidEdge(e, n, &L)) return false;
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseError, 3, 3, 3>(
         new RelativePoseError(e.X_ab, L));
-    ceres::LossFunction* loss = nullptr;
-    if (e.robust && wrapper) {
-      loss = wrapper;
-    } else if (e.robust) {
-      loss = new ceres::CauchyLoss(o.loop_cauchy_sigma);
-    } else if (o.huber_sigma > 0) {
-      loss = new ceres::HuberLoss(o.huber_sigma);
-    }
+    ceres::LossFunction* loss = e.robust && wrapper ? wrapper : EdgeLoss(e, o).release();
     const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, loss, x[e.a].data(), x[e.b].data());
     if (e.robust) loops.push_back({id, e.observation, e.a, e.b});
     if (e.robust && !e.observation) run.loops.push_back(e);
@@ -475,12 +478,10 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
 }
 
 // The robust cost (Ceres' convention: half the loss of the squared whitened
-// residual) of `edges` at poses x: robust edges with the loop edges' Cauchy
-// loss, the others plain or Huber, as in the graph. An invalid edge adds nothing.
+// residual) of `edges` at poses x, each with its loss in the graph
+// (EdgeLoss). An invalid edge adds nothing.
 double Objective(const std::vector<std::array<double, 3>>& x, const std::vector<const PoseGraphInput::Edge*>& edges,
                  const PoseGraphOptions& o) {
-  const ceres::CauchyLoss cauchy(o.loop_cauchy_sigma);
-  const ceres::HuberLoss huber(o.huber_sigma > 0 ? o.huber_sigma : 1.0);
   double cost = 0;
   for (const PoseGraphInput::Edge* e : edges) {
     Eigen::Matrix3d L;
@@ -488,11 +489,7 @@ double Objective(const std::vector<std::array<double, 3>>& x, const std::vector<
     double r[3];
     RelativePoseError(e->X_ab, L)(x[e->a].data(), x[e->b].data(), r);
     double rho[3] = {r[0] * r[0] + r[1] * r[1] + r[2] * r[2], 0, 0};
-    if (e->robust) {
-      cauchy.Evaluate(rho[0], rho);
-    } else if (o.huber_sigma > 0) {
-      huber.Evaluate(rho[0], rho);
-    }
+    if (const auto loss = EdgeLoss(*e, o)) loss->Evaluate(rho[0], rho);
     cost += 0.5 * rho[0];
   }
   return cost;

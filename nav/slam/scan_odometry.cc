@@ -139,9 +139,10 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   std::optional<ScanStep> best, best_in_gate;
   bool odometry_guess_in_gate = false;  // PSM from the odometry ended near it, accepted or not
   const auto score = [&](const ScanStep& s) { return StepSelectionScore(s, guesses[0], options_); };
-  // `sparse`: the retry with fewer points required (sparse_psm_), whose
-  // matches count only inside the gate and fitting well.
-  const auto try_guesses = [&](int from, bool sparse = false) {
+  // `gate_only`: matches outside the odometry gate do not count (wide starts,
+  // the retry); `sparse`: the retry with fewer points required (sparse_psm_),
+  // fitting to sparse_max_residual_m.
+  const auto try_guesses = [&](int from, bool gate_only = false, bool sparse = false) {
     for (int g = from; g < static_cast<int>(guesses.size()); ++g) {
       if (g == 1 && !last_step_) continue;
       bool dup = false;  // the same guess twice gives the same answer
@@ -152,12 +153,12 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       if (dup) continue;
       const PsmMatch m = (sparse ? sparse_psm_ : psm_).Match(ref, cur, guesses[g]);
       const bool in_gate = trusted && WithinOdometryGate(guesses[0], m.X_RC);
-      if (g == 0 && !sparse) odometry_guess_in_gate = in_gate;
+      if (g == 0 && !gate_only) odometry_guess_in_gate = in_gate;
       // A spread start's match outside the gate says nothing against the
       // odometry, but it competes when the odometry's own start went astray
       // (the `best` slot below is used only then).
-      if (!m.ok()) continue;
-      if (sparse && (!in_gate || m.mean_residual_m > options_.sparse_max_residual_m)) continue;
+      if (!m.ok() || (gate_only && !in_gate)) continue;
+      if (sparse && m.mean_residual_m > options_.sparse_max_residual_m) continue;
       ScanStep s = StepFromMatch(m);
       s.guess = g;
       s.sparse = sparse;
@@ -191,9 +192,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
       guesses.push_back({o.x, o.y, NormalizeAngle(o.theta - k * options_.wide_turn_rad)});
       guesses.push_back({o.x, o.y, NormalizeAngle(o.theta + k * options_.wide_turn_rad)});
     }
-    const std::optional<ScanStep> outside = best;
-    try_guesses(first);
-    best = outside;
+    try_guesses(first, /*gate_only=*/true);
   }
   // A match the odometry allows wins; a match it does not is used only when
   // the odometry's own guess went astray too (then the odometry was wrong).
@@ -206,7 +205,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   // thresholds (long steps in a narrow corridor); the same starts again with
   // fewer points required.
   if (!best && trusted && options_.sparse_min_points > 0) {
-    try_guesses(0, true);
+    try_guesses(0, /*gate_only=*/true, /*sparse=*/true);
     best = best_in_gate;
   }
   if (best && best->corridor) {
