@@ -323,9 +323,47 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
     sparse += s.sparse;
   }
   EXPECT_GE(sparse, 6);
-  const Errors closed = RunGraph(p), bent = RunGraph(p, {}, /*sparse_steps=*/false);
+  // The control also leaves out the odometry-translation edges (pose_graph.h):
+  // beside the matched steps around the hinge they hold it straight too
+  // (measured: 0.096 m rms without the retry).
+  PoseGraphOptions no_odometry_edges;
+  no_odometry_edges.odometry_edge_sigma_m = 0;
+  const Errors closed = RunGraph(p), bent = RunGraph(p, no_odometry_edges, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);
+}
+
+TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotSee) {
+  // ACES, one scan per metre, this generator's draw 14. Two things PSM sees
+  // poorly along a corridor: walking back north at x = -1 m (nodes 313 ->
+  // 322) a person keeps pace 1.2-1.8 m ahead on the left, and PSM matches
+  // steps short (draw 8: four, 0.14-0.22 m at 0.02-0.06 m sigma); at the
+  // junction (23, -19) the turn-around nodes 417-420 match the southbound
+  // pass 63-72 1.75 m along the vertical corridor, four consistent loop
+  // edges. Scan-matched steps alone let the chain bend to them: 0.51 m rms,
+  // the chain 313 -> 322 0.75 m short. With the odometry's translation beside
+  // each trusted step (0.05 m + 5 % sigma per axis; the generator's
+  // along-track noise is 5 % + 0.01 m) the chain bends less, the loop rounds
+  // find the junction's true matches (11 kept, 0.15 m off at most) and the
+  // outlier pass drops the aliases (1.4 and 2.0 m off): 0.25 m rms, the
+  // chain 0.48 m short.
+  const Prepared p = Prepare("aces", 14);
+  PoseGraphOptions no_odometry_edges;
+  no_odometry_edges.odometry_edge_sigma_m = 0;
+  const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
+  ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
+  ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
+  EXPECT_GT(with.graph.odometry_translation_edges, 400);  // of 439 steps
+  EXPECT_EQ(without.graph.odometry_translation_edges, 0);
+  const auto chain_shortfall_m = [&](const Errors& e) {
+    const Pose2 truth = p.corrected[313].pose.Between(p.corrected[322].pose);
+    const Pose2 est = e.graph.poses[313].pose.Between(e.graph.poses[322].pose);
+    return std::hypot(truth.x, truth.y) - std::hypot(est.x, est.y);
+  };
+  EXPECT_GT(chain_shortfall_m(without), 0.6);
+  EXPECT_LT(chain_shortfall_m(with), 0.55);
+  EXPECT_GT(without.absolute.rmse_m, 0.45);
+  EXPECT_LT(with.absolute.rmse_m, 0.32);
 }
 
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {

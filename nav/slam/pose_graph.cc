@@ -17,6 +17,10 @@
 namespace omnimerge::nav {
 namespace {
 
+// rad^2: the variance of a quantity an edge says nothing about (the rotation
+// of an odometry-translation edge).
+constexpr double kNoInformationVar = 1e6;
+
 template <typename T>
 T WrapAngle(const T& a) {
   const T two_pi(2.0 * M_PI);
@@ -184,6 +188,9 @@ Status PoseGraphOptions::Validate() const {
       !(huber_sigma >= 0) ||
       !(odometry_floor_var > 0)) {
     return InvalidArgument("pose graph: covariance scale, loss scales and floor must be > 0");
+  }
+  if (!(odometry_edge_sigma_m >= 0) || !(odometry_edge_sigma_per_m >= 0)) {
+    return InvalidArgument("pose graph: odometry edge sigmas must be >= 0");
   }
   return Status::Ok();
 }
@@ -563,7 +570,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   // Consecutive steps; the initial poses are the chained steps (the EKF's
   // poses would carry its own mistakes into the start of the optimisation).
   ScanStepMatcher matcher(o.steps);
-  int odometry = 0, steps = 0, bridged = 0, sparse = 0;
+  int odometry = 0, steps = 0, bridged = 0, sparse = 0, odometry_translations = 0;
   in.initial.push_back(nodes[0].X_MB);
   for (int i = 1; i < n; ++i) {
     const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
@@ -585,6 +592,12 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     }
     in.edges.push_back({i - 1, i, s.X_PC, s.covariance, false});
     in.initial.push_back(in.initial.back() * s.X_PC);
+    if (s.matched && s.odometry_trusted && o.odometry_edge_sigma_m > 0) {
+      const double sd = o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(odom.x, odom.y);
+      const Eigen::Matrix3d c = Eigen::Vector3d(sd * sd, sd * sd, kNoInformationVar).asDiagonal();
+      in.edges.push_back({i - 1, i, odom, c, false});
+      ++odometry_translations;
+    }
   }
   int observations = 0;
   if (o.observation_edges) {
@@ -601,6 +614,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   res.step_edges = steps;
   res.bridged_steps = bridged;
   res.sparse_steps = sparse;
+  res.odometry_translation_edges = odometry_translations;
   res.observation_edges = observations;
   return res;
 }

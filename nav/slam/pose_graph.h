@@ -4,6 +4,14 @@
 //     PSM from several guesses, so stale or jumping wheel odometry cannot
 //     turn the map), or the wheel-odometry step with an inflated covariance
 //     when no match is accepted;
+//   - beside each scan-matched step whose odometry is trusted: the odometry's
+//     translation as an edge of its own (`odometry_edge_sigma_m` +
+//     `odometry_edge_sigma_per_m` * step length per axis, no rotation: wheel
+//     headings drift in turns), so the motion along a corridor, which PSM
+//     sees poorly and can get confidently wrong, is also held by the wheels
+//     (ACES, walking a corridor back with a person keeping pace 1.2-1.8 m
+//     ahead: steps matched 0.14-0.22 m short at 0.02-0.06 m sigma; over 60
+//     noise draws the median map 0.271 -> 0.247 m rms, docs/slam.md);
 //   - the EKF's accepted PSM observations (node in the frame of the node that
 //     took the reference scan), robust like the loop edges below unless
 //     `robust_observations` is off (the EKF's own gate lets wrong matches
@@ -131,6 +139,8 @@ struct PoseGraphOptions {
   int threads = 0;                    // threads for the loop and place searches' PSM matches (0 = all
                                       // the hardware has); the result does not depend on it
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
+  double odometry_edge_sigma_m = 0.05;      // m per axis, base of the odometry-translation edges (0 = none)
+  double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base
   bool gate_loop_observations = true;  // the EKF's loop observations enter like loop matches, see above
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
                                        // too; the lowest robust cost wins (false: left out)
@@ -166,6 +176,8 @@ struct PoseGraphOptions {
     v("max_iterations", max_iterations, "iterations");
     v("threads", threads, "threads");
     v("odometry_floor_var", odometry_floor_var, "m^2 or rad^2");
+    v("odometry_edge_sigma", odometry_edge_sigma_m, "m");
+    v("odometry_edge_sigma_per_m", odometry_edge_sigma_per_m, "m/m");
     v("gate_loop_observations", gate_loop_observations, "bool");
     v("late_loop_observations", late_loop_observations, "bool");
   }
@@ -177,6 +189,7 @@ struct PoseGraphResult {
   int step_edges = 0;             // consecutive edges from scan matching
   int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h) ...
   int sparse_steps = 0;           // ... and matched on fewer points (scan_odometry.h)
+  int odometry_translation_edges = 0;  // odometry translations beside scan-matched steps
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   std::vector<std::pair<int, int>> loop_pairs;  // nodes (older, newer) of those loop_edges
   int loop_edges_removed = 0;     // dropped as outliers
