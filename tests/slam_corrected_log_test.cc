@@ -323,12 +323,14 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
     sparse += s.sparse;
   }
   EXPECT_GE(sparse, 6);
-  // The control also leaves out the odometry-translation edges (pose_graph.h):
-  // beside the matched steps around the hinge they hold it straight too
-  // (measured: 0.096 m rms without the retry).
-  PoseGraphOptions no_odometry_edges;
-  no_odometry_edges.odometry_edge_sigma_m = 0;
-  const Errors closed = RunGraph(p), bent = RunGraph(p, no_odometry_edges, /*sparse_steps=*/false);
+  // The control also leaves out two later changes (pose_graph.h), each of
+  // which closes this map without the retry as well (0.096 and 0.098 m rms):
+  // the odometry-translation edges beside the matched steps around the hinge,
+  // and the place disambiguation needing 2 neighbour pairs instead of 3.
+  PoseGraphOptions before;
+  before.odometry_edge_sigma_m = 0;
+  before.place_disambiguation_min_hits = 3;
+  const Errors closed = RunGraph(p), bent = RunGraph(p, before, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);
 }
@@ -375,10 +377,15 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // observations are edges from the start (draw 1: 4.5 m, 2.8 m rms). (Draw
   // 2, 9.7 m open that way before the retry with fewer points of
   // scan_odometry.h, now closes.)
+  // Draw 39: the start's keyframe against node 268, the true match with 2
+  // neighbour pairs and its rival 1 m along the corridor none; needing 3
+  // pairs left the loop open (4.1 m rms).
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
-  for (uint64_t seed : {1, 2, 4}) {
+  PoseGraphOptions three_pairs;
+  three_pairs.place_disambiguation_min_hits = 3;
+  for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
     ASSERT_GE(p.loops.size(), 6u);
@@ -386,14 +393,17 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_EQ(e.all.skipped, 0);
     EXPECT_LT(e.all.translational_error_mean, 0.07);
     EXPECT_LT(e.loops.translational_error_mean, 0.5);
-    // The map as a whole: 0.17-0.22 m rms on these draws (0.18-0.41 m on the
-    // script's four: docs/slam.md, "The map as a whole"), and 4.5 m with the
+    // The map as a whole: 0.15-0.41 m rms on these draws (the script's
+    // inputs: docs/slam.md, "The map as a whole"), and 2.8-4.1 m with the
     // first loop open (below).
     EXPECT_LT(e.absolute.rmse_m, 0.5);
     if (seed == 1) {
       const Errors open = RunGraph(p, refuse_ambiguous);
       EXPECT_GT(open.loops.translational_error_mean, 3.0);
       EXPECT_GT(open.absolute.rmse_m, 2.0);
+    }
+    if (seed == 39) {
+      EXPECT_GT(RunGraph(p, three_pairs).absolute.rmse_m, 2.0);
     }
   }
 }
