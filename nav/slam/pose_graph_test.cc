@@ -309,6 +309,12 @@ TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphOptions bad_threads;
   bad_threads.threads = -1;
   EXPECT_FALSE(bad_threads.Validate().ok());
+  PoseGraphOptions bad_odometry_edges;
+  bad_odometry_edges.odometry_edge_sigma_per_m = std::nan("");
+  EXPECT_FALSE(bad_odometry_edges.Validate().ok());
+  PoseGraphOptions no_odometry_edges;
+  no_odometry_edges.odometry_edge_sigma_m = 0;  // off
+  EXPECT_TRUE(no_odometry_edges.Validate().ok());
 }
 
 }  // namespace
