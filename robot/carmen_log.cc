@@ -73,7 +73,20 @@ Pose2 MountingPose(const Pose2& X_OB, const Pose2& X_OL) {
   return std::hypot(X_BL.x, X_BL.y) <= 1.0 ? X_BL : Pose2();
 }
 
-void ParseFlaser(Tokens& t, const CarmenReadOptions& o, Parsed* out) {
+// What PARAM lines say about the laser lines after them (CARMEN's logger
+// writes them first).
+struct LogParams {
+  double front_resolution_deg = 0;  // deg, PARAM laser_front_laser_resolution (0 = none)
+};
+
+void ParseParam(Tokens& t, LogParams* params) {
+  if (t.size() < 3 || t[1] != "laser_front_laser_resolution") return;
+  const double v = t.Num(2);
+  if (t.ok() && !(v > 0)) t.Fail("laser_front_laser_resolution must be positive");
+  if (t.ok()) params->front_resolution_deg = v;
+}
+
+void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, Parsed* out) {
   const int n = t.Count(1, 100000);
   if (!t.ok()) return;
   if (t.size() != static_cast<size_t>(n) + 11) {
@@ -82,7 +95,7 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, Parsed* out) {
     return;
   }
   LaserScan s;
-  const FlaserGeometry g = GuessFlaserGeometry(n);
+  const FlaserGeometry g = GuessFlaserGeometry(n, params.front_resolution_deg);
   s.angle_min = static_cast<float>(g.angle_min_rad);
   s.angle_increment = static_cast<float>(g.angle_increment_rad);
   s.range_min = static_cast<float>(o.range_min_m);
@@ -160,13 +173,23 @@ struct Stamped {
 
 }  // namespace
 
-FlaserGeometry GuessFlaserGeometry(int beams) {
+FlaserGeometry GuessFlaserGeometry(int beams, double resolution_deg) {
   constexpr double kDeg = std::numbers::pi / 180;
+  const auto centred = [beams](double increment_rad) {
+    return FlaserGeometry{-0.5 * (beams - 1) * increment_rad, increment_rad};
+  };
   switch (beams) {
     case 180: case 181: return {-90 * kDeg, 1 * kDeg};
     case 360: case 361: return {-90 * kDeg, 0.5 * kDeg};
     case 400: case 401: return {-50 * kDeg, 0.25 * kDeg};
-    default: return {-90 * kDeg, beams > 1 ? 180 * kDeg / (beams - 1) : 0.0};
+    case 540: case 541: return centred(0.5 * kDeg);
+    case 681: case 682: case 683: case 769: return centred(360.0 / 1024 * kDeg);
+    case 1080: case 1081: return centred(0.25 * kDeg);
+    default:
+      if (resolution_deg > 0 && resolution_deg * (beams - 1) <= 360) {
+        return centred(resolution_deg * kDeg);
+      }
+      return {-90 * kDeg, beams > 1 ? 180 * kDeg / (beams - 1) : 0.0};
   }
 }
 
@@ -184,6 +207,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
   std::ifstream in(path);
   if (!in) return NotFound("cannot open CARMEN log '" + path + "'");
   CarmenLog log;
+  LogParams params;
   std::vector<Stamped> items;
   std::string line;
   while (std::getline(in, line)) {
@@ -195,7 +219,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     const std::string& type = t[0];
     int laser_kind = -1;
     if (type == "FLASER") {
-      ParseFlaser(t, options, &p);
+      ParseFlaser(t, options, params, &p);
       laser_kind = kFlaser;
     } else if (type == "RAWLASER1") {
       ParseRawLaser(t, options, false, &p);
@@ -205,8 +229,10 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       laser_kind = kRobotLaser;
     } else if (type == "ODOM") {
       ParseOdom(t, &p);
+    } else if (type == "PARAM") {
+      ParseParam(t, &params);
     } else {
-      continue;  // PARAM, SYNC, TRUEPOS, ...: not measurements
+      continue;  // SYNC, TRUEPOS, ...: not measurements
     }
     if (!t.ok()) {
       log.problems.push_back(path + ":" + std::to_string(log.lines) + ": " + type + ": " +

@@ -9,10 +9,11 @@
 //   RAWLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm ipc_ts host logger_ts
 //   ROBOTLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm
 //               lx ly ltheta x y theta tv rv fwd_safety side_safety turn_axis ipc_ts host logger_ts
-// FLASER lines carry no geometry: it is guessed from the beam count as
-// CARMEN's readlog does (GuessFlaserGeometry). The laser pose in FLASER and
-// ROBOTLASER1 lines gives the mounting pose X_BL. The odometry pose in FLASER
-// and ROBOTLASER1 lines is emitted as an Odometry record just before the scan.
+// FLASER lines carry no geometry: it is guessed from the beam count
+// (GuessFlaserGeometry), helped by a PARAM laser_front_laser_resolution
+// line. The laser pose in FLASER and ROBOTLASER1 lines gives the mounting
+// pose X_BL. The odometry pose in FLASER and ROBOTLASER1 lines is emitted as
+// an Odometry record just before the scan.
 // One laser, several messages: a CARMEN logger writes each front-laser scan as
 // RAWLASER1 and ROBOTLASER1 (converted logs add FLASER). When a log holds more
 // than one of these kinds, only one is read (ROBOTLASER1, else FLASER, else
@@ -39,17 +40,25 @@ struct CarmenReadOptions {
   Status Validate() const;
 };
 
-// Beam geometry of a FLASER line with `beams` ranges, as CARMEN guesses it
-// (carmen_laser_guess_angle_increment): 180 or 181 beams are 1 degree apart,
-// 360 or 361 half a degree, 400 or 401 a quarter (the SICK 100-degree mode);
-// any other count spreads 180 degrees evenly. Scans start at -90 degrees, the
-// 100-degree mode at -50 degrees (CARMEN's readlog says -90 there too, which
-// would put the scan off the robot's axis).
+// Beam geometry of a FLASER line with `beams` ranges. The SICK counts as
+// CARMEN guesses them (carmen_laser_guess_angle_increment): 180 or 181 beams
+// are 1 degree apart, 360 or 361 half a degree, 400 or 401 a quarter (the SICK
+// 100-degree mode); scans start at -90 degrees, the 100-degree mode at -50
+// degrees (CARMEN's readlog says -90 there too, which would put the scan off
+// the robot's axis). Counts CARMEN does not know, as gmapping's CARMEN reader
+// takes them, centred on the laser's axis: 540 or 541 half a degree (270-degree
+// SICK LMS1xx / TiM), 681-683 or 769 the URG-04LX's 360/1024 degree, and 1080
+// or 1081 a quarter degree (UTM-30LX). Any other count: `resolution_deg` apart,
+// centred, where the log's PARAM laser_front_laser_resolution gives one (and
+// it spans at most 360 degrees), else spread evenly over 180 degrees as CARMEN
+// does. The PARAM is not used for the known counts: converted logs keep the
+// laser's own resolution there while their lines hold fewer beams (the
+// corrected FR079 and CSAIL logs say 0.5 degrees and hold 180 beams).
 struct FlaserGeometry {
   double angle_min_rad = 0;        // rad, bearing of beam 0 in the laser frame
   double angle_increment_rad = 0;  // rad between beams
 };
-FlaserGeometry GuessFlaserGeometry(int beams);
+FlaserGeometry GuessFlaserGeometry(int beams, double resolution_deg = 0);
 
 struct CarmenLog {
   std::vector<LogRecord> records;     // scans and odometry, stable-sorted by stamp

@@ -56,6 +56,58 @@ TEST(CarmenLog, FlaserGeometryFollowsCarmensBeamCountTable) {
   EXPECT_NEAR(GuessFlaserGeometry(401).angle_min_rad, -50 * kDeg, 1e-12);
   EXPECT_NEAR(GuessFlaserGeometry(401).angle_increment_rad, 0.25 * kDeg, 1e-12);
   EXPECT_NEAR(GuessFlaserGeometry(181).angle_min_rad, -90 * kDeg, 1e-12);
+  // Counts CARMEN does not know, centred: a 270-degree SICK, the UTM-30LX.
+  EXPECT_NEAR(GuessFlaserGeometry(541).angle_min_rad, -135 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(541).angle_increment_rad, 0.5 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(1081).angle_min_rad, -135 * kDeg, 1e-12);
+  // A resolution PARAM decides other counts, not the known ones (the
+  // corrected FR079 log says 0.5 degrees and holds 180 beams).
+  EXPECT_NEAR(GuessFlaserGeometry(180, 0.5).angle_increment_rad, 1 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(201, 0.5).angle_min_rad, -50 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(201, 0.5).angle_increment_rad, 0.5 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(201).angle_increment_rad, 0.9 * kDeg, 1e-12);
+  EXPECT_NEAR(GuessFlaserGeometry(201, 5.0).angle_increment_rad, 0.9 * kDeg, 1e-12);  // > 360 deg
+}
+
+TEST(CarmenLog, FlaserResolutionParamAppliesToTheLinesAfterIt) {
+  const std::string path = Write("omnimerge_carmen_param.clf",
+      "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 h 1.0\n"
+      "PARAM laser_front_laser_resolution 0.5 h 1.5\n"
+      "FLASER 3 1 1 1 0 0 0 0 0 0 2.0 h 2.0\n"
+      "PARAM laser_front_laser_resolution fast h 2.5\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  ASSERT_EQ(log->scans, 2);
+  EXPECT_NEAR(std::get<LaserScan>(log->records[1].data).angle_increment, std::numbers::pi / 2, 1e-6);
+  EXPECT_NEAR(std::get<LaserScan>(log->records[3].data).angle_increment,
+              0.5 * std::numbers::pi / 180, 1e-6);
+  ASSERT_EQ(log->problems.size(), 1u);
+  EXPECT_NE(log->problems[0].find(":4: PARAM"), std::string::npos) << log->problems[0];
+}
+
+TEST(CarmenLog, RealUrgScansWrittenAsFlaserKeepTheirGeometry) {
+  // The real URG-04LX scans re-written as FLASER lines (which carry no
+  // geometry): the 681-beam count must give RAWLASER1's start and step.
+  const std::string raw_path = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
+  auto raw = ReadCarmenLog(raw_path);
+  ASSERT_TRUE(raw.ok()) << raw.status().message();
+  std::string text;
+  for (const LogRecord& r : raw->records) {
+    const auto* s = std::get_if<LaserScan>(&r.data);
+    if (!s) continue;
+    text += "FLASER " + std::to_string(s->ranges.size());
+    for (float v : s->ranges) text += " " + std::to_string(std::isfinite(v) ? v : 0.0f);
+    const std::string t = std::to_string(s->stamp.seconds());
+    text += " 0 0 0 0 0 0 " + t + " h " + t + "\n";
+  }
+  auto flaser = ReadCarmenLog(Write("omnimerge_carmen_urg_flaser.clf", text));
+  ASSERT_TRUE(flaser.ok()) << flaser.status().message();
+  ASSERT_EQ(flaser->scans, raw->scans);
+  const auto& a = std::get<LaserScan>(raw->records.front().data);
+  const auto& b = std::get<LaserScan>(flaser->records[1].data);
+  EXPECT_NEAR(b.angle_min, a.angle_min, 1e-5);
+  EXPECT_NEAR(b.angle_increment, a.angle_increment, 1e-7);
+  ASSERT_EQ(b.ranges.size(), a.ranges.size());
 }
 
 TEST(CarmenLog, FlaserLaserPoseGivesTheMountingPose) {
