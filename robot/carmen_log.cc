@@ -229,6 +229,9 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       laser_kind = kRobotLaser;
     } else if (type == "ODOM") {
       ParseOdom(t, &p);
+    } else if (type == "RLASER") {
+      ++log.rear_scans_ignored;
+      continue;
     } else if (type == "PARAM") {
       ParseParam(t, &params);
     } else {

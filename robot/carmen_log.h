@@ -18,6 +18,15 @@
 // RAWLASER1 and ROBOTLASER1 (converted logs add FLASER). When a log holds more
 // than one of these kinds, only one is read (ROBOTLASER1, else FLASER, else
 // RAWLASER1) so that no scan is used twice; the others are counted.
+// The front laser only: RLASER lines (a rear laser) are counted, not read.
+// Their mounting cannot be told from a corrected log, whose lines repeat one
+// pose in both pose fields (a rear laser read as mounted at the base, facing
+// forward, would spoil every scan it is combined with).
+// PARAM robot_frontlaser_offset is not applied either: the laser pose in the
+// lines is what places the scans. In the corrected FR079 log (PARAM -0.04 m,
+// the two poses of every line equal), applying it made the map worse against
+// the corrected poses: relations 0.0279 -> 0.0288 m and ATE 0.074 -> 0.087 m
+// on the first noise draw of docs/slam.md (+0.04 m: 0.0286 and 0.081 m).
 // CARMEN logs hold integrated poses, not wheel distances: left/right wheel
 // distances are reconstructed from consecutive poses with `wheel_base_m`
 // (exact for a differential drive moving on an arc between the two poses).
@@ -68,6 +77,7 @@ struct CarmenLog {
   int64_t odometry = 0;
   std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
   int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
+  int64_t rear_scans_ignored = 0;       // RLASER lines (not read, see above)
 };
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});

@@ -85,6 +85,18 @@ TEST(CarmenLog, FlaserResolutionParamAppliesToTheLinesAfterIt) {
   EXPECT_NE(log->problems[0].find(":4: PARAM"), std::string::npos) << log->problems[0];
 }
 
+TEST(CarmenLog, RearLaserLinesAreCountedNotRead) {
+  const std::string path = Write("omnimerge_carmen_rear.clf",
+      "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 h 1.0\n"
+      "RLASER 3 2 2 2 0 0 3.1415926 0 0 0 1.01 h 1.01\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->scans, 1);
+  EXPECT_EQ(log->odometry, 1);
+  EXPECT_EQ(log->rear_scans_ignored, 1);
+  EXPECT_TRUE(log->problems.empty());
+}
+
 TEST(CarmenLog, RealUrgScansWrittenAsFlaserKeepTheirGeometry) {
   // The real URG-04LX scans re-written as FLASER lines (which carry no
   // geometry): the 681-beam count must give RAWLASER1's start and step.
