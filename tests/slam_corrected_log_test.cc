@@ -126,10 +126,13 @@ struct Errors {
 // The EKF over the prepared log as `omnimerge slam` runs it, alone or for the
 // pose graph (LaserLogSlamOptions), keeping the scans either way.
 // `sparse_steps` false: without the retry with fewer points (scan_odometry.h).
-std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true) {
+// `free_space` false: without the free-space re-match of the steps.
+std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
+                              bool free_space = true) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
   if (!sparse_steps) o.steps.sparse_min_points = 0;
+  o.steps.free_space_filter = o.steps.free_space_filter && free_space;
   o.place_search = o.place_search && place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
@@ -140,10 +143,12 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
   return std::move(*slam);
 }
 
-// EKF, then the pose graph, on the prepared log; the relation errors.
+// EKF, then the pose graph, on the prepared log; the relation errors. The
+// graph options' free_space_filter applies to the EKF's steps too.
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
-  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps);
+  const std::optional<EkfSlam> slam =
+      RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
@@ -323,13 +328,15 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
     sparse += s.sparse;
   }
   EXPECT_GE(sparse, 6);
-  // The control also leaves out two later changes (pose_graph.h), each of
-  // which closes this map without the retry as well (0.096 and 0.098 m rms):
-  // the odometry-translation edges beside the matched steps around the hinge,
-  // and the place disambiguation needing 2 neighbour pairs instead of 3.
+  // The control also leaves out three later changes, each of which closes
+  // this map without the retry as well (0.096, 0.098 and 0.099 m rms): the
+  // odometry-translation edges beside the matched steps around the hinge
+  // (pose_graph.h), the place disambiguation needing 2 neighbour pairs
+  // instead of 3, and the free-space re-match of the steps (scan_odometry.h).
   PoseGraphOptions before;
   before.odometry_edge_sigma_m = 0;
   before.place_disambiguation_min_hits = 3;
+  before.steps.free_space_filter = false;
   const Errors closed = RunGraph(p), bent = RunGraph(p, before, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);
@@ -348,10 +355,14 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // along-track noise is 5 % + 0.01 m) the chain bends less, the loop rounds
   // find the junction's true matches (11 kept, 0.15 m off at most) and the
   // outlier pass drops the aliases (1.4 and 2.0 m off): 0.25 m rms, the
-  // chain 0.48 m short.
+  // chain 0.48 m short. The control also leaves out the free-space re-match
+  // of the steps (scan_odometry.h), which makes the steps of both runs
+  // closer; with it this draw's map is 0.20 m rms, without the odometry
+  // edges 0.21 m (the chain 0.28 m short).
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
+  no_odometry_edges.steps.free_space_filter = false;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -383,8 +394,10 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
+  refuse_ambiguous.steps.free_space_filter = false;
   PoseGraphOptions three_pairs;
   three_pairs.place_disambiguation_min_hits = 3;
+  three_pairs.steps.free_space_filter = false;
   for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -419,6 +432,7 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // before the retry with fewer points of scan_odometry.h, bends no more).
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
+  ungated.steps.free_space_filter = false;
   const Prepared p = Prepare("aces", 3, 2.0);
   const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
   EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
@@ -492,6 +506,38 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
               nodes.size() - 1, drift[0], drift[1]);
   EXPECT_LT(wrong[1], wrong[0]);
   EXPECT_LT(std::abs(drift[1]), std::abs(drift[0]));
+}
+
+TEST(SlamCorrectedLog, FreeSpaceRematchMakesTheAcesStepsCloserToTheTruth) {
+  // ACES (people walk its corridors; one keeps pace with the robot at x =
+  // -1 m): the same scans and odometry stepped with and without dropping the
+  // points either scan saw through (scan_odometry.h) must give fewer wrong
+  // steps (over 0.15 m or 0.03 rad off). Measured on draws 1-4: 23 -> 19,
+  // 19 -> 17, 27 -> 23, 20 -> 18 of 439.
+  int wrong[2] = {0, 0}, rematched = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const Prepared p = Prepare("aces", seed);
+    const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
+    ASSERT_TRUE(slam);
+    const auto& nodes = slam->nodes();
+    ASSERT_GT(nodes.size(), 400u);
+    for (int filter = 0; filter < 2; ++filter) {
+      ScanOdometryOptions so = LaserLogSlamOptions().steps;
+      so.free_space_filter = filter == 1;
+      ScanStepMatcher steps(so);
+      for (size_t i = 1; i < nodes.size(); ++i) {
+        const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
+        const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
+        const Pose2& truth = p.relations[i - 1].delta;  // the consecutive pairs come first
+        wrong[filter] += TranslationDistance(s.X_PC, truth) > 0.15 ||
+                         std::abs(NormalizeAngle(s.X_PC.theta - truth.theta)) > 0.03;
+        rematched += s.seen_through > 0;
+      }
+    }
+  }
+  std::printf("wrong steps %d -> %d over draws 1-4, %d re-matched\n", wrong[0], wrong[1], rematched);
+  EXPECT_LT(wrong[1], wrong[0] - 5);  // measured 89 -> 77
+  EXPECT_GT(rematched, 200);          // measured 554 of 1756
 }
 
 }  // namespace

@@ -133,6 +133,40 @@ std::vector<Point2> PolarScan::Points() const {
   return p;
 }
 
+std::vector<uint8_t> SeenThrough(const PolarScan& a, const PolarScan& b, const Pose2& X_BA,
+                                 double margin_m, double margin_rel) {
+  const int n = b.size();
+  std::vector<uint8_t> out(a.size(), 0);
+  if (!b.single_viewpoint || n == 0 || !(b.angle_increment > 0)) return out;
+  const auto reading = [&](int i) -> double {  // b's range on bin i, 0 = none
+    if (b.full_circle) i = ((i % n) + n) % n;
+    return (i >= 0 && i < n && b.Valid(i)) ? b.range[i] : 0.0;
+  };
+  const double c = std::cos(X_BA.theta), s = std::sin(X_BA.theta);
+  for (int k = 0; k < a.size(); ++k) {
+    if (!a.Valid(k)) continue;
+    const double ax = a.range[k] * a.cos_b[k], ay = a.range[k] * a.sin_b[k];
+    const double x = X_BA.x + c * ax - s * ay, y = X_BA.y + s * ax + c * ay;
+    const double rho = std::hypot(x, y);
+    const int i = static_cast<int>(std::lround((std::atan2(y, x) - b.angle_min) / b.angle_increment));
+    if (!b.full_circle && (i < 1 || i >= n - 1)) continue;
+    const double need = rho + margin_m + margin_rel * rho;
+    out[k] = reading(i - 1) > need && reading(i) > need && reading(i + 1) > need;
+  }
+  return out;
+}
+
+PolarScan WithoutBins(const PolarScan& scan, const std::vector<uint8_t>& drop) {
+  PolarScan out = scan;
+  for (int k = 0; k < out.size() && k < static_cast<int>(drop.size()); ++k) {
+    if (!drop[k] || !out.Valid(k)) continue;
+    out.range[k] = 0;
+    out.segment[k] = -1;
+    --out.valid;
+  }
+  return out;
+}
+
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment) {
   const int n = dst.size();
@@ -235,6 +269,8 @@ Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
   out.angle_min = -std::numbers::pi;
   out.angle_increment = 2 * std::numbers::pi / bins;
   out.full_circle = true;
+  // One laser at the base origin is still a scan of rays from S.
+  out.single_viewpoint = parts.size() == 1 && std::hypot(parts[0].X_BS.x, parts[0].X_BS.y) < 1e-9;
   out.range.assign(bins, 0.0f);
   out.segment.assign(bins, -1);
   FillTrig(&out);

@@ -49,6 +49,7 @@ struct PolarScan {
   double angle_min = 0;       // rad, bearing of bin 0 in S
   double angle_increment = 0; // rad per bin (> 0)
   bool full_circle = false;   // bins cover 2 pi and wrap around
+  bool single_viewpoint = true;  // every reading is a ray from S (false: combined from lasers elsewhere)
   std::vector<float> range;   // m per bin; 0 = no valid reading
   std::vector<int32_t> segment;  // segment id per bin, -1 = no valid reading
   std::vector<float> cos_b, sin_b;  // cos/sin of each bin's bearing
@@ -79,6 +80,21 @@ Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
 // `out_range` gets 0 where nothing projects; `out_segment` the src segment or -1.
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment);
+
+// Points of `a` that lie in the free space `b` observed: placed by `X_BA`
+// (a's origin S in b's origin S), a's point is nearer to b's origin than b's
+// own readings on that bearing's bin and both neighbours by more than
+// `margin_m` + `margin_rel` * its range, so b's beams passed where it was (it
+// moved: a person; or the pose is wrong). Per bin of `a`, 1 = such a point.
+// Only for a `b` whose readings are rays from its polar origin
+// (single_viewpoint; else all 0): in a combined scan a beam came from a laser
+// off that origin, and the edge of a door recess seen past by it looks seen
+// through. Bins of b with no valid reading say nothing (no return is not
+// free space), nor do bearings outside b's field of view.
+std::vector<uint8_t> SeenThrough(const PolarScan& a, const PolarScan& b, const Pose2& X_BA,
+                                 double margin_m, double margin_rel);
+// `scan` without the bins `drop` marks (as if they had no reading).
+PolarScan WithoutBins(const PolarScan& scan, const std::vector<uint8_t>& drop);
 
 // Fast atan2 (max error about 1e-5 rad), used in the projection hot loop:
 // atan on [0, 1] by a minimax polynomial in z^2. Inline and select-only, so

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -91,6 +92,51 @@ TEST(CombineScans, FrontAndRearGiveOne360ScanAboutTheBase) {
   EXPECT_GT(checked, 1100);
   // Bins behind an occluding corner may see the far wall from one laser only.
   EXPECT_LT(bad, checked / 50);
+}
+
+TEST(SeenThrough, FindsThePointsOfAThingThatMovedAndNothingStatic) {
+  // A person (0.4 x 0.5 m box) 1.5 m ahead of a URG in a random room moves
+  // 0.8 m to the side between two scans taken 0.3 m apart. Placed at the
+  // true pose, the points of a that b saw through are a's person points (b
+  // looks past where the person stood), never the room's.
+  int found = 0, static_flagged = 0, person_bins = 0;
+  for (uint32_t seed = 1; seed <= 10; ++seed) {
+    std::mt19937 rng(seed);
+    const PolygonRoom room = testing::RandomRoom(rng);
+    const Pose2 X_WA{0, 0, 0}, X_WB{0.3, 0.05, 0.1};
+    LaserModel m = testing::UrgFront();
+    m.X_BL = {};  // the laser at the base: rays from the polar origin
+    m.range_max = 8.0;
+    PolygonRoom ra = room, rb = room;
+    ra.AddBox(1.5, 0.4, 0.2, 0.25);
+    rb.AddBox(1.5, -0.4, 0.2, 0.25);
+    const PolarScan a = PrepareScan(CastScan(ra, X_WA, m, rng)).value();
+    const PolarScan b = PrepareScan(CastScan(rb, X_WB, m, rng)).value();
+    ASSERT_TRUE(a.single_viewpoint);
+    const std::vector<uint8_t> drop = SeenThrough(a, b, X_WB.Between(X_WA), 0.3, 0.05);
+    for (int k = 0; k < a.size(); ++k) {
+      if (!a.Valid(k)) continue;
+      // Whether a's point k is on the person: the room alone reads farther.
+      const bool person = room.Cast({0, 0}, a.Bearing(k)) > a.range[k] + 0.1;
+      person_bins += person;
+      found += person && drop[k];
+      static_flagged += !person && drop[k];
+    }
+  }
+  EXPECT_EQ(static_flagged, 0);
+  EXPECT_GT(found, 0.9 * person_bins);  // measured 543 of 551
+}
+
+TEST(SeenThrough, SaysNothingForCombinedScans) {
+  // A combined scan's beams come from lasers off its polar origin: its free
+  // space is not the rays from that origin, so it is never used as such.
+  std::mt19937 rng(3);
+  PolygonRoom ra = testing::RandomRoom(rng), rb = ra;
+  ra.AddBox(1.0, 0.0, 0.2, 0.25);
+  const PolarScan a = CastCombinedScan(ra, {0, 0, 0}, rng), b = CastCombinedScan(rb, {0, 0, 0}, rng);
+  EXPECT_FALSE(b.single_viewpoint);
+  const std::vector<uint8_t> drop = SeenThrough(a, b, Pose2::Identity(), 0.3, 0.05);
+  EXPECT_EQ(std::count(drop.begin(), drop.end(), 1), 0);
 }
 
 struct PairStats {

@@ -119,6 +119,11 @@ EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph) {
   // 10 / 20 / 40 / 80 references active.
   o.active_max_references = 40;
   o.place_search = o.skip_step_reference = o.unique_loop_reobservations = !for_pose_graph;
+  // The free-space re-match of the steps (scan_odometry.h) only under the pose
+  // graph: the EKF alone on MIT went 0.0281 -> 0.0664 m (its chained steps
+  // drifted 1.12 -> 1.31 m before the big loop, outside what its place search
+  // re-observes), though ACES went 0.566 -> 0.402 m mean over 20 draws.
+  o.steps.free_space_filter = for_pose_graph;
   o.keep_scans = for_pose_graph;
   return o;
 }

@@ -43,6 +43,10 @@ Status ScanOdometryOptions::Validate() const {
   if (!(bridge_residual_m > 0) || !(bridge_ratio > 0 && bridge_ratio <= 1)) {
     return InvalidArgument("scan odometry: bridge_residual must be > 0 and bridge_ratio in (0, 1]");
   }
+  if (!(free_space_margin_m >= 0) || !(free_space_margin_rel >= 0) ||
+      !std::isfinite(free_space_margin_m + free_space_margin_rel) || free_space_min_bins < 1) {
+    return InvalidArgument("scan odometry: free_space margins must be finite and >= 0, free_space_min_bins >= 1");
+  }
   return Status::Ok();
 }
 
@@ -109,6 +113,25 @@ std::optional<ScanStep> ScanStepMatcher::Bridge(const PolarScan& cur, const Scan
   b.bridged = true;
   b.guess = step.guess;
   return b;
+}
+
+void ScanStepMatcher::RematchInFreeSpace(const PolarScan& ref, const PolarScan& cur, bool trusted,
+                                         const Pose2& odom, ScanStep* step) const {
+  const Pose2 X_SrSc = ref.X_BS.Inverse() * step->X_PC * cur.X_BS;
+  const double m = options_.free_space_margin_m, f = options_.free_space_margin_rel;
+  const std::vector<uint8_t> cur_drop = SeenThrough(cur, ref, X_SrSc, m, f);
+  const std::vector<uint8_t> ref_drop = SeenThrough(ref, cur, X_SrSc.Inverse(), m, f);
+  const int dropped = static_cast<int>(std::count(cur_drop.begin(), cur_drop.end(), 1) +
+                                       std::count(ref_drop.begin(), ref_drop.end(), 1));
+  if (dropped < options_.free_space_min_bins) return;
+  const PsmMatch r = (step->sparse ? sparse_psm_ : psm_).Match(WithoutBins(ref, ref_drop),
+                                                               WithoutBins(cur, cur_drop), step->X_PC);
+  if (!r.ok() || (trusted && !WithinOdometryGate(odom, r.X_RC))) return;
+  ScanStep s = StepFromMatch(r);
+  s.guess = step->guess;
+  s.sparse = step->sparse;
+  s.seen_through = dropped;
+  *step = s;
 }
 
 std::optional<ScanStep> ScanStepMatcher::MatchFrom(const PolarScan& ref, const PolarScan& cur,
@@ -208,6 +231,7 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
     try_guesses(0, /*gate_only=*/true, /*sparse=*/true);
     best = best_in_gate;
   }
+  if (best && options_.free_space_filter) RematchInFreeSpace(ref, cur, trusted, guesses[0], &*best);
   if (best && best->corridor) {
     Pose2 prior = last_step_.value_or(odom);
     // Constant velocity fails where the robot changed speed (after turning on

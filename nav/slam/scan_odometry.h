@@ -121,6 +121,31 @@
 // subsampled Intel log with noisy odometry: with one factor of 100 for both,
 // about 3 % of the steps became free hinges that wrong observations turned by
 // up to 2.8 rad; graph 0.081 m, with 4 for trusted odometry 0.065 m.)
+// Free space (`free_space_filter`): once a step is chosen, the points either
+// scan saw through with the other placed by it (SeenThrough, polar_scan.h:
+// `free_space_margin_m` + `free_space_margin_rel` of the range nearer than
+// the other's readings) are dropped, when there are `free_space_min_bins`,
+// and PSM matches again from the step; its answer replaces the step when
+// accepted (inside the odometry gate when trusted). Those points are things
+// that moved (on ACES a person keeps pace with the robot along a corridor) or
+// structure the pose places wrong. Only for scans of one laser at their
+// polar origin (combined scans see nothing through, polar_scan.h). Measured
+// (ATE RMSE against the corrected poses, the tests' generator): ACES graph,
+// draws 1-30 mean / median 0.246 / 0.230 -> 0.224 / 0.200 m, draws 31-60
+// (drawn after the setting was chosen) 0.276 / 0.259 -> 0.238 / 0.226 m,
+// twice the noise draws 1-20 1.008 / 0.281 -> 0.751 / 0.276 m; Intel draws
+// 1-20 0.089 -> 0.088 m; FR079 and MIT within 1 mm. Off for the EKF alone
+// (LaserLogSlamOptions says why: MIT). Steps more than 0.15 m or 0.03 rad off on
+// ACES draws 1-4: 89 -> 77 of 1756. Margins 0.2 and 0.5 m were worse
+// (medians 0.213 and 0.252 m on draws 1-30). Not kept: marking whole
+// segments instead of points (0.238 m), a re-match only where the whole
+// scans agree better at its answer (0.238 m), or only of points seen through
+// at the odometry's pose too (0.239 m; draw 6 lost a loop). Known risk,
+// seen in synthetic corridors whose walls say little along them: where the
+// chosen step is wrong, the points seen through are the structure that says
+// so, and the re-match settles further into the wrong step (a person keeping
+// pace 1.8 m ahead with 0.5 m steps: 3 of 24 layouts 0.13-0.18 -> 0.35-0.38 m
+// off, while 3 others went 0.02-0.12 -> 0.003-0.03 m).
 #pragma once
 
 #include <Eigen/Core>
@@ -160,6 +185,10 @@ struct ScanOdometryOptions {
   double sparse_min_overlap = 0.15;       // ... and this overlap, inside the odometry gate only, ...
   double sparse_max_residual_m = 0.04;    // m, ... fitting to this mean residual at most
   bool bridge_outliers = true;            // match across a scan that fits badly, see above
+  bool free_space_filter = true;          // re-match without the points the other scan saw through
+  double free_space_margin_m = 0.3;       // m, how far nearer than the other scan's reading ...
+  double free_space_margin_rel = 0.05;    // ... plus this fraction of the range
+  int free_space_min_bins = 3;            // bins seen through (both scans) before a re-match
   double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
   double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
 
@@ -195,6 +224,10 @@ struct ScanOdometryOptions {
     v("bridge_outliers", bridge_outliers, "bool");
     v("bridge_residual", bridge_residual_m, "m");
     v("bridge_ratio", bridge_ratio, "fraction of the residual");
+    v("free_space_filter", free_space_filter, "bool");
+    v("free_space_margin", free_space_margin_m, "m");
+    v("free_space_margin_rel", free_space_margin_rel, "fraction of range");
+    v("free_space_min_bins", free_space_min_bins, "bins");
   }
 };
 
@@ -210,6 +243,7 @@ struct ScanStep {
   double overlap = 0;    // PSM's matched fraction of the smaller scan's valid bins
   bool bridged = false;  // matched against the scan before ref (ref fit badly), see above
   bool sparse = false;   // matched by the retry with fewer points (sparse_min_points), see above
+  int seen_through = 0;  // bins dropped for the free-space re-match (0: none was made)
 };
 
 // A PSM match as a step (matched, its pose, covariance, residual, overlap).
@@ -239,6 +273,8 @@ class ScanStepMatcher {
  private:
   bool WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const;
   // The outlier bridge; nullopt when this step does not apply.
+  void RematchInFreeSpace(const PolarScan& ref, const PolarScan& cur, bool trusted, const Pose2& odom,
+                          ScanStep* step) const;
   std::optional<ScanStep> Bridge(const PolarScan& cur, const ScanStep& step, const Pose2& odom,
                                  bool trusted) const;
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <numbers>
 #include <random>
 
 #include "nav/scan/testing/polygon_room.h"
@@ -154,6 +155,39 @@ TEST(ScanOdometryOptions, RejectsBadGates) {
   o.sparse_min_points = 0;  // off
   EXPECT_TRUE(o.Validate().ok());
   EXPECT_TRUE(ScanOdometryOptions{}.Validate().ok());
+}
+
+TEST(ScanStepMatcher, AWalkingPersonIsDroppedWithoutHarmWhereTheRoomFixesTheStep) {
+  // One 180-degree laser at the base (as in the CARMEN logs), a random room,
+  // a person 1.2 m ahead of the robot at both scans (so 0.2-0.4 m moved).
+  // PSM's robust weights already keep such a room's steps to millimetres:
+  // the free-space re-match must find the person and change nothing that
+  // matters (within 2 mm of the step without it).
+  testing::LaserModel sick{.beams = 361, .angle_min = -std::numbers::pi / 2,
+                           .angle_increment = std::numbers::pi / 360, .range_max = 8.0};
+  int rematched = 0;
+  for (uint32_t seed = 1; seed <= 20; ++seed) {
+    std::mt19937 rng(seed);
+    const PolygonRoom room = testing::RandomRoom(rng);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const Pose2 X_WA{0, 0, 0}, X_WB{0.3 + 0.1 * U(rng), 0.1 * U(rng), 0.1 * U(rng)};
+    PolygonRoom ra = room, rb = room;
+    const Pose2 pa = X_WA * Pose2{1.2, 0.4, 0}, pb = X_WB * Pose2{1.2, 0.4, 0};
+    ra.AddBox(pa.x, pa.y, 0.2, 0.25);
+    rb.AddBox(pb.x, pb.y, 0.2, 0.25);
+    const PolarScan a = PrepareScan(testing::CastScan(ra, X_WA, sick, rng)).value();
+    const PolarScan b = PrepareScan(testing::CastScan(rb, X_WB, sick, rng)).value();
+    const Pose2 truth = X_WA.Between(X_WB), odom = truth * Pose2{0.05, 0.02, 0.02};
+    ScanOdometryOptions without;
+    without.free_space_filter = false;
+    const ScanStep s0 = ScanStepMatcher{without}.Step(a, b, odom, kOdomCov);
+    const ScanStep s1 = ScanStepMatcher{ScanOdometryOptions{}}.Step(a, b, odom, kOdomCov);
+    ASSERT_TRUE(s0.matched && s1.matched) << "seed " << seed;
+    EXPECT_LT(TranslationDistance(s1.X_PC, truth), TranslationDistance(s0.X_PC, truth) + 0.002) << "seed " << seed;
+    EXPECT_EQ(s0.seen_through, 0);
+    rematched += s1.seen_through > 0;
+  }
+  EXPECT_GE(rematched, 15);  // measured 18 of 20 (the person out of view or hidden on the others)
 }
 
 }  // namespace
