@@ -474,6 +474,25 @@ TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {
   EXPECT_GE(open_without, 1) << "the premise: without the place search some draw leaves the loop open";
 }
 
+// The EKF's consecutive nodes stepped again with `options` (the same scans
+// and odometry): `each(step, truth)` with the corrected poses' step.
+template <typename F>
+void RestepNodes(const Prepared& p, const EkfSlam& slam, const ScanOdometryOptions& options, F each) {
+  ScanStepMatcher steps(options);
+  const auto& nodes = slam.nodes();
+  ASSERT_LE(nodes.size(), p.relations.size() + 1);
+  for (size_t i = 1; i < nodes.size(); ++i) {
+    const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
+    const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
+    each(s, p.relations[i - 1].delta);  // the consecutive pairs come first
+  }
+}
+
+// A wrong step: more than 0.15 m or 0.03 rad off.
+bool WrongStep(const ScanStep& s, const Pose2& truth) {
+  return TranslationDistance(s.X_PC, truth) > 0.15 || std::abs(NormalizeAngle(s.X_PC.theta - truth.theta)) > 0.03;
+}
+
 TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   // ACES steps are a metre and up to 40 degrees: some have a basin none of
   // odometry, constant velocity and no motion lands in. Six more starts around
@@ -486,21 +505,15 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   ASSERT_TRUE(slam);
   const auto& nodes = slam->nodes();
   ASSERT_GT(nodes.size(), 400u);
-  ASSERT_LE(nodes.size(), p.relations.size() + 1);
   int wrong[2] = {0, 0};
   double drift[2] = {0, 0};  // rad, summed heading error
   for (int spread = 0; spread < 2; ++spread) {
     ScanOdometryOptions so = LaserLogSlamOptions().steps;
     so.spread_guesses = spread == 1;
-    ScanStepMatcher steps(so);
-    for (size_t i = 1; i < nodes.size(); ++i) {
-      const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
-      const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
-      const Pose2& truth = p.relations[i - 1].delta;  // the consecutive pairs come first
-      const double dtheta = NormalizeAngle(s.X_PC.theta - truth.theta);
-      drift[spread] += dtheta;
-      wrong[spread] += TranslationDistance(s.X_PC, truth) > 0.15 || std::abs(dtheta) > 0.03;
-    }
+    RestepNodes(p, *slam, so, [&](const ScanStep& s, const Pose2& truth) {
+      drift[spread] += NormalizeAngle(s.X_PC.theta - truth.theta);
+      wrong[spread] += WrongStep(s, truth);
+    });
   }
   std::printf("wrong steps %d -> %d of %zu, summed heading error %.3f -> %.3f rad\n", wrong[0], wrong[1],
               nodes.size() - 1, drift[0], drift[1]);
@@ -519,20 +532,14 @@ TEST(SlamCorrectedLog, FreeSpaceRematchMakesTheAcesStepsCloserToTheTruth) {
     const Prepared p = Prepare("aces", seed);
     const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
     ASSERT_TRUE(slam);
-    const auto& nodes = slam->nodes();
-    ASSERT_GT(nodes.size(), 400u);
+    ASSERT_GT(slam->nodes().size(), 400u);
     for (int filter = 0; filter < 2; ++filter) {
       ScanOdometryOptions so = LaserLogSlamOptions().steps;
       so.free_space_filter = filter == 1;
-      ScanStepMatcher steps(so);
-      for (size_t i = 1; i < nodes.size(); ++i) {
-        const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
-        const ScanStep s = steps.Step(*nodes[i - 1].scan, *nodes[i].scan, odom, nodes[i].odom_cov);
-        const Pose2& truth = p.relations[i - 1].delta;  // the consecutive pairs come first
-        wrong[filter] += TranslationDistance(s.X_PC, truth) > 0.15 ||
-                         std::abs(NormalizeAngle(s.X_PC.theta - truth.theta)) > 0.03;
+      RestepNodes(p, *slam, so, [&](const ScanStep& s, const Pose2& truth) {
+        wrong[filter] += WrongStep(s, truth);
         rematched += s.seen_through > 0;
-      }
+      });
     }
   }
   std::printf("wrong steps %d -> %d over draws 1-4, %d re-matched\n", wrong[0], wrong[1], rematched);
