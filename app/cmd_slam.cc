@@ -146,7 +146,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
         {"loop_edges_removed", g.loop_edges_removed}, {"loop_observations_left_out", g.loop_observations_left_out},
         {"graph_runs", g.graph_runs}, {"graph_run_kept", g.graph_run_kept},
         {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},
-        {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches}, {"final_cost", g.final_cost},
+        {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches},
+        {"matches_seen_through", g.matches_seen_through}, {"final_cost", g.final_cost},
         {"place_matches", g.place_matches}, {"place_loops", g.place_loops},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
   }

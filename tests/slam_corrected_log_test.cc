@@ -328,15 +328,17 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
     sparse += s.sparse;
   }
   EXPECT_GE(sparse, 6);
-  // The control also leaves out three later changes, each of which closes
-  // this map without the retry as well (0.096, 0.098 and 0.099 m rms): the
-  // odometry-translation edges beside the matched steps around the hinge
-  // (pose_graph.h), the place disambiguation needing 2 neighbour pairs
-  // instead of 3, and the free-space re-match of the steps (scan_odometry.h).
+  // The control also leaves out four later changes, each of which closes
+  // this map without the retry as well (0.096, 0.098, 0.099 and 0.109 m
+  // rms): the odometry-translation edges beside the matched steps around the
+  // hinge (pose_graph.h), the place disambiguation needing 2 neighbour pairs
+  // instead of 3, the free-space re-match of the steps (scan_odometry.h), and
+  // refusing loop matches whose scans see through each other (pose_graph.h).
   PoseGraphOptions before;
   before.odometry_edge_sigma_m = 0;
   before.place_disambiguation_min_hits = 3;
   before.steps.free_space_filter = false;
+  before.loop_max_seen_through = 1.0;
   const Errors closed = RunGraph(p), bent = RunGraph(p, before, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);
@@ -377,6 +379,21 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   EXPECT_LT(chain_shortfall_m(with), 0.55);
   EXPECT_GT(without.absolute.rmse_m, 0.45);
   EXPECT_LT(with.absolute.rmse_m, 0.32);
+}
+
+TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
+  // ACES, this generator's draw 5: loop matches that put one scan's points
+  // where the other's beams passed (more than 15 % of their points; the true
+  // loop matches of draws 1-8 have 8.5 % at most, pose_graph.h) are refused.
+  // Measured: 0.21 m rms with the check, 0.48 m without.
+  const Prepared p = Prepare("aces", 5);
+  PoseGraphOptions unchecked;
+  unchecked.loop_max_seen_through = 1.0;
+  const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
+  EXPECT_GT(checked.graph.matches_seen_through, 0);
+  EXPECT_EQ(open.graph.matches_seen_through, 0);
+  EXPECT_LT(checked.absolute.rmse_m, 0.3);
+  EXPECT_GT(open.absolute.rmse_m, 0.4);
 }
 
 TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) {

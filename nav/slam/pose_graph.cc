@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -20,6 +21,17 @@ namespace {
 // rad^2: the variance of a quantity an edge says nothing about (the rotation
 // of an odometry-translation edge).
 constexpr double kNoInformationVar = 1e6;
+
+// A loop or place match whose scans see through each other (more than
+// loop_max_seen_through of their points) is no match: nav/scan/polar_scan.h.
+// `refused` counts the matches that do not.
+bool FreeSpaceAgrees(const PolarScan& ref, const PolarScan& cur, const ScanStep& m, const PoseGraphOptions& o,
+                     std::atomic<int>* refused) {
+  const bool agrees = SeenThroughFraction(ref, cur, m.X_PC, o.steps.free_space_margin_m,
+                                          o.steps.free_space_margin_rel) <= o.loop_max_seen_through;
+  if (!agrees) ++*refused;
+  return agrees;
+}
 
 template <typename T>
 T WrapAngle(const T& a) {
@@ -83,6 +95,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   };
   // Each keyframe's matches on their own (in parallel), then in keyframe order.
   std::vector<std::vector<Match>> per_keyframe(kf.size());
+  std::atomic<int> refused = 0;
   const PlaceSearchOptions& po = o.place;
   ParallelFor(static_cast<int>(kf.size()), o.threads, [&](int q) {
     const int i = kf[q];
@@ -97,8 +110,16 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       std::optional<ScanPlaceMatch> pm =
           MatchPlace(matcher, *in.scans[j], *in.scans[i], theta, o.grid_step_m, o.grid_min_overlap, po);
       if (!pm) continue;
-      std::optional<ScanStep> m = std::move(pm->match);
+      // Poses whose scans contradict each other's free space are no match.
       std::vector<ScanStep>& rivals = pm->rivals;
+      std::erase_if(rivals,
+                    [&](const ScanStep& r) { return !FreeSpaceAgrees(*in.scans[j], *in.scans[i], r, o, &refused); });
+      std::optional<ScanStep> m = std::move(pm->match);
+      if (!FreeSpaceAgrees(*in.scans[j], *in.scans[i], *m, o, &refused)) {
+        if (rivals.empty()) continue;
+        m = std::move(rivals.front());
+        rivals.erase(rivals.begin());
+      }
       // An alias for one scan pair may not be one for its neighbours: the
       // match (or a rival) that the neighbours confirm clearly best is kept.
       bool ambiguous = !rivals.empty();
@@ -132,6 +153,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   std::vector<Match> found;
   for (const std::vector<Match>& f : per_keyframe) found.insert(found.end(), f.begin(), f.end());
   res->place_matches += static_cast<int>(found.size());
+  res->matches_seen_through += refused;
   // Support: two matches from different keyframes close along the path whose
   // loops agree with the local chains between them; failing that, a node a
   // few steps from i matched by PSM from where this match predicts it, near
@@ -180,6 +202,9 @@ Status PoseGraphOptions::Validate() const {
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
+  }
+  if (!(loop_max_seen_through > 0 && loop_max_seen_through <= 1)) {
+    return InvalidArgument("pose graph: loop_max_seen_through must be in (0, 1]");
   }
   if (place_disambiguation_nodes < 0 || place_disambiguation_min_hits < 1 || place_disambiguation_margin < 1) {
     return InvalidArgument("pose graph: place disambiguation needs nodes >= 0, min hits >= 1, margin >= 1");
@@ -342,6 +367,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
       int64_t grid_matches = 0;
     };
     std::vector<Job> jobs;
+    std::atomic<int> refused = 0;
     for (int i = o.min_node_gap; i < n; i += o.loop_stride) {
       if (!in.scans[i]) continue;
       const Pose2 pi = pose(i);
@@ -370,7 +396,11 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
       const int i = b.i, j = b.j;
       const Pose2 pi = pose(i);
       std::optional<ScanStep>& m = b.m;
-      m = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(pi));
+      const auto agreeing = [&](std::optional<ScanStep> c) {
+        if (c && !FreeSpaceAgrees(*in.scans[j], *in.scans[i], *c, o, &refused)) c.reset();
+        return c;
+      };
+      m = agreeing(matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(pi)));
       // A match converges from about a metre; when the radius allows a larger
       // error, start from a grid of positions of node i (in M) around its
       // estimate, and keep the accepted match overlapping most.
@@ -382,7 +412,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
             if ((gx == 0 && gy == 0) || std::hypot(gx, gy) * o.grid_step_m > r) continue;
             const Pose2 moved{pi.x + gx * o.grid_step_m, pi.y + gy * o.grid_step_m, pi.theta};
             ++b.grid_matches;
-            std::optional<ScanStep> c = matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved));
+            std::optional<ScanStep> c = agreeing(matcher.MatchFrom(*in.scans[j], *in.scans[i], pose(j).Between(moved)));
             if (!c || c->overlap < o.grid_min_overlap) continue;
             if (!m || c->overlap > m->overlap + 0.02 ||
                 (c->overlap > m->overlap - 0.02 && c->residual_m < m->residual_m)) {
@@ -405,6 +435,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
     }
     gated.swap(still_gated);
     added += admitted;
+    res.matches_seen_through += refused;
     for (const Job& b : jobs) {
       res.grid_matches += b.grid_matches;
       if (!b.m) continue;

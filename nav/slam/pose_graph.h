@@ -34,6 +34,19 @@
 // re-optimised and searched again (`rounds` times, or until no new edge),
 // so small loops closed in one round shrink the error of the larger ones
 // before they are searched again.
+// Free space: a loop match (from the graph's pose or a grid start) or a place
+// match (or one of its rivals, below) is refused when more than
+// `loop_max_seen_through` of the two scans' points lie where the other
+// scan's beams passed (SeenThroughFraction, nav/scan/polar_scan.h, with the
+// steps' free-space margins). Measured on the loop-round matches of the
+// tests' generator (within 0.2 m of the corrected poses / more than 0.5 m
+// off): ACES draws 1-8, 896 / 53 matches, the fraction at most 0.085 / 7
+// above 0.15; Intel draws 1-6, 6349 / 668, at most 0.098 / 120 above; FR079,
+// 5249 / 771, at most 0.105 / 188 above. In the graph: ACES draws 1-30 mean
+// 0.224 -> 0.215 m (draw 5 0.48 -> 0.21 m), 31-60 0.238 -> 0.232 m (median
+// 0.226 -> 0.214), twice the noise 1-20 0.751 both (draw 13 0.45 -> 0.35 m,
+// draw 9 0.28 -> 0.39 m), Intel within 2 mm, the script's inputs, FR079 and
+// MIT unchanged.
 // Place search (`place_search`, before the rounds above): loops whose error is
 // beyond any radius PSM can search. Keyframes every `place_spacing_m` of path
 // get a laser place signature (nav/slam/scan_signature.h); each is compared
@@ -131,6 +144,7 @@ struct PoseGraphOptions {
   int place_disambiguation_margin = 2;    // ... and more than any rival by this many
   int place_support_nodes = 2;         // nodes; the predicted-support check looks this far (0 = off)
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
+  double loop_max_seen_through = 0.15; // fraction; loop and place matches above are refused, see above
   double loop_covariance_scale = 4.0; // factor on a loop match's covariance
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
   int rounds = 6;                     // optimise, search loops, optimise again ...
@@ -170,6 +184,7 @@ struct PoseGraphOptions {
     v("place_disambiguation_margin", place_disambiguation_margin, "pairs");
     v("place_support_nodes", place_support_nodes, "nodes");
     v("place_support_path", place_support_path_m, "m");
+    v("loop_max_seen_through", loop_max_seen_through, "fraction");
     v("loop_covariance_scale", loop_covariance_scale, "factor");
     v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
     v("rounds", rounds, "optimisations");
@@ -200,6 +215,7 @@ struct PoseGraphResult {
   int place_matches = 0;          // place-search matches PSM accepted that passed the checks
   int place_loops = 0;            // of them kept (supported) and added as edges
   int grid_matches = 0;           // extra matches from the start grid
+  int matches_seen_through = 0;   // loop, grid and place matches refused: their scans see through each other
   int rounds = 0;                 // optimisations run (in the run kept)
   int loop_observations_left_out = 0;  // EKF loop observations not in the run kept
   int graph_runs = 1;             // runs compared (see above)
