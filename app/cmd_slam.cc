@@ -111,6 +111,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"matches_gated", st.matches_gated},
               {"matches_checked", st.matches_checked},
               {"matches_ambiguous", st.matches_ambiguous},
+              {"matches_seen_through", st.matches_seen_through},
               {"grid_searches", st.grid_searches},
               {"step_fallbacks", st.step_fallbacks},
               {"step_bridges", st.step_bridges},

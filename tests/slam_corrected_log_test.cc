@@ -126,13 +126,15 @@ struct Errors {
 // The EKF over the prepared log as `omnimerge slam` runs it, alone or for the
 // pose graph (LaserLogSlamOptions), keeping the scans either way.
 // `sparse_steps` false: without the retry with fewer points (scan_odometry.h).
-// `free_space` false: without the free-space re-match of the steps.
+// `free_space` false: without the free-space re-match of the steps, nor the
+// free-space refusal of observations.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
                               bool free_space = true) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
   if (!sparse_steps) o.steps.sparse_min_points = 0;
   o.steps.free_space_filter = o.steps.free_space_filter && free_space;
+  if (!free_space) o.max_seen_through = 1.0;
   o.place_search = o.place_search && place_search;
   auto slam = EkfSlam::Create(o);
   EXPECT_TRUE(slam.ok());
@@ -144,7 +146,8 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
 }
 
 // EKF, then the pose graph, on the prepared log; the relation errors. The
-// graph options' free_space_filter applies to the EKF's steps too.
+// graph options' free_space_filter applies to the EKF too (its steps and
+// its refusal of observations whose scans see through each other).
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
   const std::optional<EkfSlam> slam =
@@ -455,6 +458,31 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
   EXPECT_LT(gated.absolute.rmse_m, 0.6);
   EXPECT_GT(bent.absolute.rmse_m, 2.0);
+}
+
+TEST(SlamCorrectedLog, TheEkfRefusesObservationsWhoseScansSeeThroughEachOther) {
+  // The EKF alone on ACES: an observation that puts one scan's points where
+  // the other's beams passed (more than 15 % of them) is refused
+  // (ekf_slam.h); an EKF cannot take a wrong update back. Measured, ATE
+  // against the corrected poses without / with: draw 1 0.68 / 0.40 m, draw 9
+  // 0.84 / 0.32 m, draw 11 1.76 / 0.52 m.
+  for (uint64_t seed : {1, 9, 11}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed);
+    double rmse[2] = {0, 0};
+    for (int with = 0; with < 2; ++with) {
+      const std::optional<EkfSlam> slam =
+          RunEkf(p, /*ekf_alone=*/true, /*place_search=*/true, /*sparse_steps=*/true, /*free_space=*/with == 1);
+      ASSERT_TRUE(slam);
+      auto e = EvaluateAbsoluteTrajectory(slam->MapTrajectory(), p.corrected);
+      ASSERT_TRUE(e.ok());
+      rmse[with] = e->rmse_m;
+      EXPECT_EQ(slam->stats().matches_seen_through > 0, with == 1);
+    }
+    std::printf("EKF alone: %.3f m rms without the free-space refusal, %.3f m with\n", rmse[0], rmse[1]);
+    EXPECT_LT(rmse[1], 0.6);
+    EXPECT_LT(rmse[1], rmse[0] - 0.1);
+  }
 }
 
 TEST(SlamCorrectedLog, EkfPlaceSearchClosesTheFirstAcesLoop) {

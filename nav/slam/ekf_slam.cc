@@ -91,6 +91,7 @@ Status EkfSlamOptions::Validate() const {
     return InvalidArgument("slam: update_min_travel and update_min_rotation must be >= 0");
   }
   if (!(gate_chi2 > 0) || !(loop_gate_chi2 > 0)) return InvalidArgument("slam: gates must be > 0");
+  if (!(max_seen_through > 0 && max_seen_through <= 1)) return InvalidArgument("slam: max_seen_through must be in (0, 1]");
   if (!(pair_max_dt_s > 0)) return InvalidArgument("slam: pair_max_dt must be > 0");
   if (active_max_references < 0) return InvalidArgument("slam: active_max_references must be >= 0");
   OM_RETURN_IF_ERROR(place.Validate());
@@ -544,6 +545,16 @@ bool EkfSlam::RefusedAsAlias(int r, const PolarScan& scan, const PsmMatch& m, bo
   return true;
 }
 
+bool EkfSlam::SeesThrough(int r, const PolarScan& scan, const Pose2& X_RB) {
+  const ScanOdometryOptions& so = options_.steps;
+  if (SeenThroughFraction(refs_[r].scan, scan, X_RB, so.free_space_margin_m, so.free_space_margin_rel) <=
+      options_.max_seen_through) {
+    return false;
+  }
+  ++stats_.matches_seen_through;
+  return true;
+}
+
 bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, double gate,
                          std::string* why, int iterations, bool trust_measurement, bool unique) {
   ++stats_.matches_tried;
@@ -555,6 +566,10 @@ bool EkfSlam::TryObserve(int r, const PolarScan& scan, const Pose2& guess_RB, do
   }
   if (RefusedAsAlias(r, scan, m, unique)) {
     if (why) *why = "another pose fits about as well (an alias)";
+    return false;
+  }
+  if (SeesThrough(r, scan, m.X_RC)) {
+    if (why) *why = "the two scans see through each other";
     return false;
   }
   // z = pose of the reference in the robot frame = X_RB^-1.
@@ -630,7 +645,7 @@ bool EkfSlam::TryObserveGrid(int r, const PolarScan& scan, const Pose2& guess,
     }
   }
   if (!best) return false;
-  if (RefusedAsAlias(r, scan, *best, unique)) return false;
+  if (RefusedAsAlias(r, scan, *best, unique) || SeesThrough(r, scan, best->X_RC)) return false;
   const Pose2 z = best->X_RC.Inverse();
   const Eigen::Matrix3d J = InverseJacobian(best->X_RC);
   if (!Update(r, z, J * best->covariance * J.transpose(), gate)) {

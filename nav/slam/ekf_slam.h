@@ -47,6 +47,15 @@
 // chi-square (`gate_chi2`), the filter's own consistency check. (From far
 // starts PSM also converges to aliases, e.g. further along a corridor; they
 // overlap less than the true pose, and the wide gate alone would let them in.)
+// Free space: an observation whose two scans see through each other (more
+// than `max_seen_through` of their points lie where the other's beams passed,
+// SeenThroughFraction of nav/scan/polar_scan.h with the steps' free-space
+// margins) is refused, as the pose graph refuses such loop matches
+// (pose_graph.h has the distribution on true and wrong matches). Measured on
+// the tests' generator: the EKF alone on ACES draws 1-20 0.566 / 0.414 ->
+// 0.433 / 0.344 m ATE mean / median; Intel draws 1-10 0.126 -> 0.127 m; the
+// graph on ACES draws 1-30 0.215 m both; MIT 0.0281 m (EKF) and 0.0272 m
+// (graph) both.
 // Unique loop re-observations (`unique_loop_reobservations`): a candidate
 // at least `place.min_path_m` of path back (a loop) whose gate admits a pose
 // `place.ambiguity_m` away (ambiguity_m^2 < gate_chi2 * largest eigenvalue
@@ -211,6 +220,8 @@ struct EkfSlamOptions {
   bool unique_loop_reobservations = false;  // a loop re-observation the gate cannot tell from its
                                        // aliases must have none (see above; on in LaserLogSlamOptions
                                        // for the EKF alone)
+  double max_seen_through = 0.15;      // fraction; an observation whose scans see through each other
+                                       // more is refused (see above)
 
   Status Validate() const;
   template <typename V>
@@ -303,6 +314,7 @@ struct EkfSlamStats {
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
   int64_t matches_checked = 0;    // loop re-observations tested for a rival (unique_loop_reobservations) ...
   int64_t matches_ambiguous = 0;  // ... and refused for one
+  int64_t matches_seen_through = 0;  // matches refused: their scans see through each other (max_seen_through)
   int64_t grid_searches = 0;       // candidates matched from a start grid
   int64_t step_fallbacks = 0;      // scan_prediction steps that fell back to odometry
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
@@ -387,6 +399,9 @@ class EkfSlam : public SensorSink {
   // With `unique`: whether PSM finds a rival of `m` (scan in reference r's
   // frame); counts matches_checked and matches_ambiguous.
   bool RefusedAsAlias(int reference, const PolarScan& scan, const PsmMatch& m, bool unique);
+  // The match X_RB of `scan` against reference r puts points where the other
+  // scan's beams passed (max_seen_through); counts matches_seen_through.
+  bool SeesThrough(int r, const PolarScan& scan, const Pose2& X_RB);
   // Predicted relative position of reference i and its covariance (robot
   // frame); `upper_bound`: for a passive reference, a bound of the covariance.
   void PredictRelative(int reference, Eigen::Vector2d* h_xy, Eigen::Matrix2d* S_xy,
