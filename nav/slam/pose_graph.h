@@ -35,7 +35,8 @@
 // so small loops closed in one round shrink the error of the larger ones
 // before they are searched again.
 // Free space: a loop match (from the graph's pose or a grid start) or a place
-// match (or one of its rivals, below) is refused when more than
+// match or one of its rivals (below; a refused place match's first agreeing
+// rival takes its place) is refused when more than
 // `loop_max_seen_through` of the two scans' points lie where the other
 // scan's beams passed (SeenThroughFraction, nav/scan/polar_scan.h, with the
 // steps' free-space margins). Measured on the loop-round matches of the
