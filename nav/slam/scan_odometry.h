@@ -137,10 +137,11 @@
 // 1-20 0.089 -> 0.088 m; FR079 and MIT within 1 mm. Off for the EKF alone
 // (LaserLogSlamOptions says why: MIT). Steps more than 0.15 m or 0.03 rad off on
 // ACES draws 1-4: 89 -> 77 of 1756. Margins 0.2 and 0.5 m were worse
-// (medians 0.213 and 0.252 m on draws 1-30). Not kept: marking whole
-// segments instead of points (0.238 m), a re-match only where the whole
-// scans agree better at its answer (0.238 m), or only of points seen through
-// at the odometry's pose too (0.239 m; draw 6 lost a loop). Known risk,
+// (medians 0.213 and 0.252 m on draws 1-30). Not kept (medians on the same
+// draws): marking whole segments instead of points (0.238 m), a re-match
+// only where the whole scans agree better at its answer (0.238 m), or only
+// of points seen through at the odometry's pose too (0.239 m; draw 6 lost a
+// loop). Known risk,
 // seen in synthetic corridors whose walls say little along them: where the
 // chosen step is wrong, the points seen through are the structure that says
 // so, and the re-match settles further into the wrong step (a person keeping
@@ -185,12 +186,12 @@ struct ScanOdometryOptions {
   double sparse_min_overlap = 0.15;       // ... and this overlap, inside the odometry gate only, ...
   double sparse_max_residual_m = 0.04;    // m, ... fitting to this mean residual at most
   bool bridge_outliers = true;            // match across a scan that fits badly, see above
+  double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
+  double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
   bool free_space_filter = true;          // re-match without the points the other scan saw through
   double free_space_margin_m = 0.3;       // m, how far nearer than the other scan's reading ...
   double free_space_margin_rel = 0.05;    // ... plus this fraction of the range
   int free_space_min_bins = 3;            // bins seen through (both scans) before a re-match
-  double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
-  double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
 
   Status Validate() const;
   template <typename V>
@@ -272,9 +273,10 @@ class ScanStepMatcher {
 
  private:
   bool WithinOdometryGate(const Pose2& odom, const Pose2& X_PC) const;
-  // The outlier bridge; nullopt when this step does not apply.
+  // The free-space re-match (see above); replaces *step when it is accepted.
   void RematchInFreeSpace(const PolarScan& ref, const PolarScan& cur, bool trusted, const Pose2& odom,
                           ScanStep* step) const;
+  // The outlier bridge; nullopt when this step does not apply.
   std::optional<ScanStep> Bridge(const PolarScan& cur, const ScanStep& step, const Pose2& odom,
                                  bool trusted) const;
 
