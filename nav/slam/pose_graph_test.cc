@@ -315,6 +315,12 @@ TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;  // off
   EXPECT_TRUE(no_odometry_edges.Validate().ok());
+  PoseGraphOptions bad_seen_through;
+  bad_seen_through.loop_max_seen_through = 0;
+  EXPECT_FALSE(bad_seen_through.Validate().ok());
+  PoseGraphOptions no_seen_through_check;
+  no_seen_through_check.loop_max_seen_through = 1;  // off
+  EXPECT_TRUE(no_seen_through_check.Validate().ok());
 }
 
 }  // namespace

@@ -152,6 +152,12 @@ TEST(ScanOdometryOptions, RejectsBadGates) {
   o.sparse_max_residual_m = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(o.Validate().ok());
   o = {};
+  o.free_space_margin_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.free_space_min_bins = 0;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
   o.sparse_min_points = 0;  // off
   EXPECT_TRUE(o.Validate().ok());
   EXPECT_TRUE(ScanOdometryOptions{}.Validate().ok());
