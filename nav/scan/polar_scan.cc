@@ -156,14 +156,21 @@ std::vector<uint8_t> SeenThrough(const PolarScan& a, const PolarScan& b, const P
   return out;
 }
 
+MutualSeenThrough SeenThroughEachOther(const PolarScan& ref, const PolarScan& cur, const Pose2& X_RC,
+                                       double margin_m, double margin_rel) {
+  const Pose2 X_SrSc = ref.X_BS.Inverse() * X_RC * cur.X_BS;
+  MutualSeenThrough m;
+  m.cur = SeenThrough(cur, ref, X_SrSc, margin_m, margin_rel);
+  m.ref = SeenThrough(ref, cur, X_SrSc.Inverse(), margin_m, margin_rel);
+  m.count = static_cast<int>(std::count(m.cur.begin(), m.cur.end(), 1) + std::count(m.ref.begin(), m.ref.end(), 1));
+  return m;
+}
+
 double SeenThroughFraction(const PolarScan& ref, const PolarScan& cur, const Pose2& X_RC, double margin_m,
                            double margin_rel) {
-  const Pose2 X_SrSc = ref.X_BS.Inverse() * X_RC * cur.X_BS;
-  const std::vector<uint8_t> c = SeenThrough(cur, ref, X_SrSc, margin_m, margin_rel);
-  const std::vector<uint8_t> r = SeenThrough(ref, cur, X_SrSc.Inverse(), margin_m, margin_rel);
   const int points = ref.valid + cur.valid;
-  const auto seen = std::count(c.begin(), c.end(), 1) + std::count(r.begin(), r.end(), 1);
-  return points > 0 ? static_cast<double>(seen) / points : 0.0;
+  return points > 0 ? static_cast<double>(SeenThroughEachOther(ref, cur, X_RC, margin_m, margin_rel).count) / points
+                    : 0.0;
 }
 
 PolarScan WithoutBins(const PolarScan& scan, const std::vector<uint8_t>& drop) {

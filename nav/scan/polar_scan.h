@@ -93,9 +93,16 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
 // free space), nor do bearings outside b's field of view.
 std::vector<uint8_t> SeenThrough(const PolarScan& a, const PolarScan& b, const Pose2& X_BA,
                                  double margin_m, double margin_rel);
-// The fraction of both scans' valid points that the other saw through
-// (SeenThrough both ways) with cur's base placed in ref's base by `X_RC`.
-// 0 when neither is single_viewpoint.
+// SeenThrough both ways, with cur's base placed in ref's base by `X_RC`:
+// per bin of each scan, and how many bins of both.
+struct MutualSeenThrough {
+  std::vector<uint8_t> ref, cur;
+  int count = 0;
+};
+MutualSeenThrough SeenThroughEachOther(const PolarScan& ref, const PolarScan& cur, const Pose2& X_RC,
+                                       double margin_m, double margin_rel);
+// That count as a fraction of both scans' valid points (0 when neither is
+// single_viewpoint).
 double SeenThroughFraction(const PolarScan& ref, const PolarScan& cur, const Pose2& X_RC, double margin_m,
                            double margin_rel);
 // `scan` without the bins `drop` marks (as if they had no reading).

@@ -117,20 +117,16 @@ std::optional<ScanStep> ScanStepMatcher::Bridge(const PolarScan& cur, const Scan
 
 void ScanStepMatcher::RematchInFreeSpace(const PolarScan& ref, const PolarScan& cur, bool trusted,
                                          const Pose2& odom, ScanStep* step) const {
-  const Pose2 X_SrSc = ref.X_BS.Inverse() * step->X_PC * cur.X_BS;
-  const double m = options_.free_space_margin_m, f = options_.free_space_margin_rel;
-  const std::vector<uint8_t> cur_drop = SeenThrough(cur, ref, X_SrSc, m, f);
-  const std::vector<uint8_t> ref_drop = SeenThrough(ref, cur, X_SrSc.Inverse(), m, f);
-  const int dropped = static_cast<int>(std::count(cur_drop.begin(), cur_drop.end(), 1) +
-                                       std::count(ref_drop.begin(), ref_drop.end(), 1));
-  if (dropped < options_.free_space_min_bins) return;
-  const PsmMatch r = (step->sparse ? sparse_psm_ : psm_).Match(WithoutBins(ref, ref_drop),
-                                                               WithoutBins(cur, cur_drop), step->X_PC);
+  const MutualSeenThrough drop = SeenThroughEachOther(ref, cur, step->X_PC, options_.free_space_margin_m,
+                                                      options_.free_space_margin_rel);
+  if (drop.count < options_.free_space_min_bins) return;
+  const PsmMatch r = (step->sparse ? sparse_psm_ : psm_).Match(WithoutBins(ref, drop.ref),
+                                                               WithoutBins(cur, drop.cur), step->X_PC);
   if (!r.ok() || (trusted && !WithinOdometryGate(odom, r.X_RC))) return;
   ScanStep s = StepFromMatch(r);
   s.guess = step->guess;
   s.sparse = step->sparse;
-  s.seen_through = dropped;
+  s.seen_through = drop.count;
   *step = s;
 }
 
