@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <filesystem>
@@ -111,6 +112,11 @@ Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& p
     }
   }
   if (poses.empty()) return InvalidArgument(path + ": no trajectory header and no laser line with a pose");
+  // Lookups by time need them in stamp order, and logs are not always in it
+  // (four laser lines of the corrected Intel log are stamped before the line
+  // above them).
+  std::stable_sort(poses.begin(), poses.end(),
+                   [](const nav::TimedPose& p, const nav::TimedPose& q) { return p.stamp_s < q.stamp_s; });
   return poses;
 }
 

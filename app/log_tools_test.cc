@@ -98,11 +98,13 @@ TEST(OpenRecordedRun, ConcurrentOpensOfOneLogAllSucceed) {
 
 // A corrected log's poses are its FLASER lines' odometry poses; the ODOM
 // lines beside them (zeros, at the same stamps) are not reference poses.
+// They come sorted by stamp: the file has its second and third line swapped
+// (the corrected Intel log has four such lines).
 TEST(ReadReferenceTrajectory, TakesTheLaserLinesPosesOrATrajectoryFile) {
   const std::string path = testing::TempDir() + "/reference.clf";
   {
     std::ofstream out(path);
-    for (int k = 0; k < 3; ++k) {
+    for (const int k : {0, 2, 1}) {
       const double t = 1.0 + 0.1 * k;
       out << "ODOM 0 0 0 0 0 0 " << t << " host " << t << "\n";
       out << "FLASER 180";

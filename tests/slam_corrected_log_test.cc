@@ -9,6 +9,7 @@
 // alone ends metres off on the loop relations; the pose graph must close them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -111,6 +112,10 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
   }
   p.relations.insert(p.relations.end(), p.loops.begin(), p.loops.end());
   for (const auto& [t, pose] : poses) p.corrected.push_back({t, pose});
+  // In stamp order, as EvaluateAbsoluteTrajectory needs (four Intel lines are
+  // stamped before the line above them).
+  std::stable_sort(p.corrected.begin(), p.corrected.end(),
+                   [](const TimedPose& a, const TimedPose& b) { return a.stamp_s < b.stamp_s; });
   in.close();
   std::remove(plain.c_str());
   return p;
