@@ -98,11 +98,15 @@ Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& p
     text << first << "\n" << in.rdbuf();
     return nav::ParseTrajectory(text.str(), path);
   }
-  OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(path));
+  // A corrected log's ODOM lines are not its corrected poses (zeros in most;
+  // in the corrected Intel log another trajectory, at the laser lines'
+  // stamps, a fifth of them after the laser line): only the laser lines'
+  // own poses are read. Each is the odometry record just before its scan,
+  // at the same stamp.
+  CarmenReadOptions options;
+  options.odom_lines = false;
+  OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(path, options));
   for (const std::string& p : carmen.problems) spdlog::warn("reference: skipped {}", p);
-  // A laser line's pose is the odometry record just before its scan, at the
-  // same stamp (ODOM lines may share the stamp: corrected logs have one,
-  // all zeros, beside every FLASER line).
   std::vector<nav::TimedPose> poses;
   for (size_t k = 1; k < carmen.records.size(); ++k) {
     const Odometry* o = std::get_if<Odometry>(&carmen.records[k - 1].data);

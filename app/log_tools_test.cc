@@ -97,19 +97,22 @@ TEST(OpenRecordedRun, ConcurrentOpensOfOneLogAllSucceed) {
 }
 
 // A corrected log's poses are its FLASER lines' odometry poses; the ODOM
-// lines beside them (zeros, at the same stamps) are not reference poses.
-// They come sorted by stamp: the file has its second and third line swapped
-// (the corrected Intel log has four such lines).
+// lines beside them at the same stamps (zeros in most corrected logs,
+// another trajectory in the Intel one, before or after the laser line) are
+// not reference poses. They come sorted by stamp: the file has its second
+// and third line swapped (the corrected Intel log has four such lines).
 TEST(ReadReferenceTrajectory, TakesTheLaserLinesPosesOrATrajectoryFile) {
   const std::string path = testing::TempDir() + "/reference.clf";
   {
     std::ofstream out(path);
     for (const int k : {0, 2, 1}) {
       const double t = 1.0 + 0.1 * k;
-      out << "ODOM 0 0 0 0 0 0 " << t << " host " << t << "\n";
+      const std::string odom = "ODOM 7 7 0 0 0 0 " + std::to_string(t) + " host " + std::to_string(t) + "\n";
+      if (k != 1) out << odom;
       out << "FLASER 180";
       for (int b = 0; b < 180; ++b) out << " 2.0";
       out << " " << 0.5 * k << " 0.25 0.1 " << 0.5 * k << " 0.25 0.1 " << t << " host " << t << "\n";
+      if (k == 1) out << odom;
     }
   }
   auto ref = ReadReferenceTrajectory(path);

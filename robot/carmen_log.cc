@@ -228,6 +228,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       ParseRawLaser(t, options, true, &p);
       laser_kind = kRobotLaser;
     } else if (type == "ODOM") {
+      if (!options.odom_lines) continue;
       ParseOdom(t, &p);
     } else if (type == "RLASER") {
       ++log.rear_scans_ignored;

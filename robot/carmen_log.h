@@ -46,6 +46,8 @@ struct CarmenReadOptions {
   double wheel_base_m = 0.33;            // m, for left/right reconstruction
   double flaser_range_max_m = 80.0;      // m; FLASER readings at or above are no-return
   double range_min_m = 0.02;             // m; readings below are no-return (error codes)
+  bool odom_lines = true;                // read ODOM lines; false: only the laser lines' own poses
+                                         // (a corrected log's ODOM lines are not its corrected poses)
   Status Validate() const;
 };
 

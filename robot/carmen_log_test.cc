@@ -44,6 +44,15 @@ TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
   EXPECT_NEAR(o1.right_m, 0.1, 1e-12);
   const auto& o2 = std::get<Odometry>(log->records[3].data);
   EXPECT_NEAR((o2.right_m - o2.left_m) / 0.33, 0.1, 1e-9);
+  // Without the ODOM lines: the FLASER's pose and its scan, and the bad ODOM
+  // line is not a problem (not read).
+  CarmenReadOptions laser_only;
+  laser_only.odom_lines = false;
+  log = ReadCarmenLog(path, laser_only);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->odometry, 1);
+  EXPECT_EQ(log->records.size(), 2u);
+  EXPECT_EQ(log->problems.size(), 1u);
 }
 
 TEST(CarmenLog, FlaserGeometryFollowsCarmensBeamCountTable) {
