@@ -105,6 +105,13 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     const nlohmann::json j = nlohmann::json::parse(rj);
     EXPECT_EQ(j.at("version"), 1);
     EXPECT_EQ(j.at("backend"), backend);
+    // The map's consistency: the real URG-04LX's scans (about 1 cm noise at
+    // these ranges) agree to a centimetre or two where they overlap.
+    const nlohmann::json& c = j.at("map_consistency");
+    EXPECT_GT(c.at("pairs").get<int>(), 0);
+    EXPECT_GT(c.at("mean_median_m").get<double>(), 0.002);
+    EXPECT_LT(c.at("mean_median_m").get<double>(), 0.03);
+    EXPECT_LE(c.at("worst").size(), 5u);
     // trajectory.txt: the header, then one pose per processed scan.
     std::ifstream tf(dir + "/trajectory.txt");
     std::string line;
@@ -160,6 +167,11 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     EXPECT_EQ(a.at("poses").get<size_t>(), poses.size());
     EXPECT_EQ(a.at("skipped"), 0);
     EXPECT_LT(a.at("ate_rmse_m").get<double>(), 1e-5);
+    // Scored on the same pairs at the same poses: the same figure.
+    const nlohmann::json& both = a.at("map_consistency_on_reference_pairs");
+    EXPECT_EQ(both.at("estimate").at("pairs"), both.at("reference").at("pairs"));
+    EXPECT_NEAR(both.at("estimate").at("mean_median_m").get<double>(),
+                both.at("reference").at("mean_median_m").get<double>(), 1e-5);
   }
   for (const std::string& bad : {"slam --log /nonexistent.clf --out " + testing::TempDir() + "/x",
                                 "slam --log " + log + " --out " + testing::TempDir() + "/x --backend magic",

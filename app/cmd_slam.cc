@@ -20,6 +20,7 @@
 #include "app/command.h"
 #include "app/log_tools.h"
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/map_consistency.h"
 #include "nav/slam/pose_graph.h"
 #include "nav/slam/trajectory.h"
 #include "robot/file_io.h"
@@ -71,6 +72,39 @@ std::vector<std::pair<int, int>> EkfLoopClosures(const nav::EkfSlam& slam,
     }
   }
   return {pairs.begin(), pairs.end()};
+}
+
+// The map's consistency (nav/slam/map_consistency.h) as result.json has it:
+// the figures and the `worst` pairs (at most 5, by their median, with the
+// two scans' stamps).
+nlohmann::json ConsistencyJson(const nav::MapConsistency& c, const nav::PlacedScans& m) {
+  std::vector<nav::PairConsistency> worst = c.pairs;
+  const size_t k = std::min<size_t>(5, worst.size());
+  std::partial_sort(worst.begin(), worst.begin() + k, worst.end(),
+                    [](const auto& p, const auto& q) { return p.median_m > q.median_m; });
+  nlohmann::json w = nlohmann::json::array();
+  for (size_t i = 0; i < k; ++i) {
+    w.push_back({{"stamp_a_s", m.stamp_s[worst[i].a]},
+                 {"stamp_b_s", m.stamp_s[worst[i].b]},
+                 {"median_m", worst[i].median_m},
+                 {"points", worst[i].points},
+                 {"loop", worst[i].loop}});
+  }
+  return {{"pairs", c.pairs.size()},
+          {"pairs_left_out", c.pairs_left_out},
+          {"loop_pairs", c.loop_pairs},
+          {"mean_median_m", c.mean_median_m},
+          {"loop_mean_median_m", c.loop_mean_median_m},
+          {"worst", w}};
+}
+
+// The consistency of the map's reference scans at `m`'s poses, on the pairs
+// they overlap in at `pairs_from`'s poses (the same scans).
+Result<nlohmann::json> MapConsistencyOf(const nav::PlacedScans& m, const nav::PlacedScans& pairs_from) {
+  OM_ASSIGN_OR_RETURN(std::vector<nav::OverlappingPair> pairs,
+                      nav::OverlappingScanPairs(pairs_from.scans, pairs_from.X_MB));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency c, nav::EvaluateMapConsistency(m.scans, m.X_MB, pairs));
+  return ConsistencyJson(c, m);
 }
 
 Result<SlamRun> RunSlam(const SlamArgs& a) {
@@ -152,6 +186,11 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
         {"place_matches", g.place_matches}, {"place_loops", g.place_loops},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
   }
+  const auto t2 = std::chrono::steady_clock::now();
+  const nav::PlacedScans map = nav::ReferenceScansAt(*run.slam, run.poses);
+  OM_ASSIGN_OR_RETURN(run.info["map_consistency"], MapConsistencyOf(map, map));
+  run.info["map_consistency"]["seconds"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
   return run;
 }
 
@@ -321,6 +360,13 @@ Status RunTrajectoryError(const SlamArgs& a) {
   OM_ASSIGN_OR_RETURN(std::vector<nav::TimedPose> reference, ReadReferenceTrajectory(a.reference));
   OM_ASSIGN_OR_RETURN(SlamRun run, RunSlam(a));
   OM_ASSIGN_OR_RETURN(nav::AbsoluteTrajectoryError e, nav::EvaluateAbsoluteTrajectory(run.poses, reference));
+  // The estimate and the reference on the pairs the reference's poses
+  // overlap in: which of the two the scans agree with better (a corrected
+  // log's poses are a SLAM result too).
+  const nav::PlacedScans estimate = nav::ReferenceScansAt(*run.slam, run.poses);
+  const nav::PlacedScans at_reference = nav::AtPosesOf(estimate, reference);
+  OM_ASSIGN_OR_RETURN(nlohmann::json estimate_consistency, MapConsistencyOf(estimate, at_reference));
+  OM_ASSIGN_OR_RETURN(nlohmann::json reference_consistency, MapConsistencyOf(at_reference, at_reference));
   if (!a.picture.empty()) {
     OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
     OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));
@@ -333,7 +379,9 @@ Status RunTrajectoryError(const SlamArgs& a) {
                           {"ate_mean_m", e.mean_m},
                           {"ate_max_m", e.max_m},
                           {"rotation_rmse_deg", e.rotation_rmse_deg},
-                          {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}}});
+                          {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}},
+                          {"map_consistency_on_reference_pairs",
+                           {{"estimate", estimate_consistency}, {"reference", reference_consistency}}}});
 }
 
 // The options every SLAM command takes: the log, the back end, the range gate

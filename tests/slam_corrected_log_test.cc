@@ -21,6 +21,7 @@
 
 #include "app/log_tools.h"
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/map_consistency.h"
 #include "nav/slam/pose_graph.h"
 #include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
@@ -124,6 +125,9 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
 struct Errors {
   RelationsError all, loops;
   AbsoluteTrajectoryError absolute;  // the graph's poses against the corrected ones
+  // The reference scans' consistency at the graph's poses and at the
+  // corrected ones, on the pairs the corrected poses overlap in.
+  MapConsistency consistency, corrected_consistency;
   RelationsError ekf;  // the EKF's own poses, all relations
   PoseGraphResult graph;
 };
@@ -176,6 +180,21 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
               e.ekf.translational_error_mean, all->translational_error_mean, all->translational_error_std,
               all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations, absolute->rmse_m,
               absolute->max_m);
+  const PlacedScans placed = ReferenceScansAt(*slam, g->poses);
+  const PlacedScans at_corrected = AtPosesOf(placed, p.corrected);
+  auto pairs = OverlappingScanPairs(at_corrected.scans, at_corrected.X_MB);
+  EXPECT_TRUE(pairs.ok());
+  if (!pairs.ok()) return e;
+  auto mine = EvaluateMapConsistency(placed.scans, placed.X_MB, *pairs);
+  auto corrected = EvaluateMapConsistency(at_corrected.scans, at_corrected.X_MB, *pairs);
+  EXPECT_TRUE(mine.ok() && corrected.ok());
+  if (!mine.ok() || !corrected.ok()) return e;
+  std::printf("consistency on %zu pairs (%d loop pairs): graph %.4f m (loops %.4f, %d left out), corrected %.4f m "
+              "(loops %.4f)\n",
+              pairs->size(), corrected->loop_pairs, mine->mean_median_m, mine->loop_mean_median_m,
+              mine->pairs_left_out, corrected->mean_median_m, corrected->loop_mean_median_m);
+  e.consistency = *mine;
+  e.corrected_consistency = *corrected;
   e.absolute = *absolute;
   e.all = *all;
   e.loops = *loops;
@@ -198,6 +217,12 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfFreiburg079) {
   // The map as a whole (eval trajectory): 0.075-0.078 m rms against the
   // corrected poses; a loop left open is metres off (ACES below).
   EXPECT_LT(e.absolute.rmse_m, 0.15);
+  // That 0.078 m is the corrected poses' share as much as ours: the scans
+  // agree better at the graph's poses (point-to-line median 0.018 m on the
+  // corrected poses' pairs, 0.033 m at the corrected poses; docs/slam.md,
+  // "The floor of the absolute error").
+  EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
+  EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
   // The EKF alone (poses in the final map): 0.029 m over five noise draws,
   // 0.030-0.035 m as filtered poses, since scan 4089 (it fits neither
   // neighbour) is bridged; 0.070-0.078 m before, when its 0.15 rad turn stayed
@@ -218,9 +243,12 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_LT(e.loops.translational_error_mean, 0.2);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.place_loops, 0);
-  // The map as a whole: 0.08-0.10 m rms against the corrected poses (this
-  // draw and the script's four, docs/slam.md).
+  // The map as a whole: 0.085-0.10 m rms against the corrected poses (this
+  // draw and the script's four, docs/slam.md), and the scans agree better
+  // at the graph's poses than at the corrected ones: 0.020 against 0.029 m.
   EXPECT_LT(e.absolute.rmse_m, 0.2);
+  EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
+  EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
 }
 
 TEST(SlamCorrectedLog, OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheStep) {
@@ -435,13 +463,28 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     // inputs: docs/slam.md, "The map as a whole"), and 2.8-4.1 m with the
     // first loop open (below).
     EXPECT_LT(e.absolute.rmse_m, 0.5);
+    // The scans agree better at the graph's poses than at the corrected ones
+    // (0.023 against 0.027 m): 0.15-0.41 m is the floor these poses allow.
+    EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
+    EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
+    // An open loop shows in the consistency alone, without the corrected
+    // poses' positions: its loop pairs' scans lie apart (0.075-0.10 m median
+    // against 0.024-0.026 m closed), and 54-59 pairs have too few points
+    // within 0.3 m to score (none closed).
+    const auto expect_open = [&](const Errors& open) {
+      EXPECT_GT(open.consistency.loop_mean_median_m, 2 * e.consistency.loop_mean_median_m);
+      EXPECT_GT(open.consistency.pairs_left_out, 20);
+    };
     if (seed == 1) {
       const Errors open = RunGraph(p, refuse_ambiguous);
       EXPECT_GT(open.loops.translational_error_mean, 3.0);
       EXPECT_GT(open.absolute.rmse_m, 2.0);
+      expect_open(open);
     }
     if (seed == 39) {
-      EXPECT_GT(RunGraph(p, three_pairs).absolute.rmse_m, 2.0);
+      const Errors open = RunGraph(p, three_pairs);
+      EXPECT_GT(open.absolute.rmse_m, 2.0);
+      expect_open(open);
     }
   }
 }

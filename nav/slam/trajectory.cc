@@ -80,11 +80,7 @@ Result<std::vector<Relation>> ReadRelations(const std::string& path) {
   return out;
 }
 
-namespace {
-
-// The pose of `poses` (sorted by stamp) nearest to t, nullptr when none is
-// within max_dt_s.
-const TimedPose* Nearest(const std::vector<TimedPose>& poses, double t, double max_dt_s) {
+const TimedPose* NearestInTime(const std::vector<TimedPose>& poses, double t, double max_dt_s) {
   auto it = std::lower_bound(poses.begin(), poses.end(), t,
                              [](const TimedPose& p, double v) { return p.stamp_s < v; });
   const TimedPose* best = nullptr;
@@ -96,12 +92,10 @@ const TimedPose* Nearest(const std::vector<TimedPose>& poses, double t, double m
   return best && std::abs(best->stamp_s - t) <= max_dt_s ? best : nullptr;
 }
 
-}  // namespace
-
 Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s) {
-  const auto nearest = [&](double t) { return Nearest(poses, t, max_dt_s); };
+  const auto nearest = [&](double t) { return NearestInTime(poses, t, max_dt_s); };
   RelationsError r;
   std::vector<double> et, er;
   for (const Relation& rel : relations) {
@@ -143,7 +137,7 @@ Result<AbsoluteTrajectoryError> EvaluateAbsoluteTrajectory(const std::vector<Tim
   AbsoluteTrajectoryError r;
   std::vector<std::pair<Pose2, Pose2>> pairs;  // (X_MB, X_RB)
   for (const TimedPose& e : estimate) {
-    const TimedPose* ref = Nearest(reference, e.stamp_s, max_dt_s);
+    const TimedPose* ref = NearestInTime(reference, e.stamp_s, max_dt_s);
     if (ref && e.pose.IsFinite() && ref->pose.IsFinite()) {
       pairs.emplace_back(e.pose, ref->pose);
     } else {

@@ -31,6 +31,10 @@ struct TimedPose {
   Pose2 pose;          // X_MB
 };
 
+// The pose of `poses` (sorted by stamp) nearest to t (s), nullptr when none
+// is within max_dt_s.
+const TimedPose* NearestInTime(const std::vector<TimedPose>& poses, double t, double max_dt_s);
+
 std::string FormatTrajectory(const std::vector<TimedPose>& poses);
 // Errors name the file and line: missing or newer version, bad numbers,
 // decreasing stamps.
