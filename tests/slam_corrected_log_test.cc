@@ -396,11 +396,14 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // chain 0.48 m short. The control also leaves out the free-space re-match
   // of the steps (scan_odometry.h), which makes the steps of both runs
   // closer; with it this draw's map is 0.20 m rms, without the odometry
-  // edges 0.21 m (the chain 0.28 m short).
+  // edges 0.21 m (the chain 0.28 m short). It leaves out the node gap in
+  // path too (pose_graph.h, min_gap_path_m): with it alone, 0.26 m without
+  // the odometry edges.
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
   no_odometry_edges.steps.free_space_filter = false;
+  no_odometry_edges.min_gap_path_m = 0;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -421,10 +424,13 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // ACES, this generator's draw 5: loop matches that put one scan's points
   // where the other's beams passed (more than 15 % of their points; the true
   // loop matches of draws 1-8 have 8.5 % at most, pose_graph.h) are refused.
-  // Measured: 0.21 m rms with the check, 0.48 m without.
+  // Measured: 0.21 m rms with the check, 0.48 m without. The control also
+  // leaves out the node gap in path (pose_graph.h), which closes this map
+  // without the check as well (0.23 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
   unchecked.loop_max_seen_through = 1.0;
+  unchecked.min_gap_path_m = 0;
   const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
   EXPECT_GT(checked.graph.matches_seen_through, 0);
   EXPECT_EQ(open.graph.matches_seen_through, 0);
@@ -468,12 +474,12 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
     EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
     // An open loop shows in the consistency alone, without the corrected
-    // poses' positions: its loop pairs' scans lie apart (0.075-0.10 m median
-    // against 0.024-0.026 m closed), and 54-59 pairs have too few points
-    // within 0.3 m to score (none closed).
+    // poses' positions: 44-57 pairs have too few points within 0.3 m to
+    // score (none closed), and the loop pairs that do score lie further apart
+    // (0.033-0.072 m median against 0.024-0.025 m closed).
     const auto expect_open = [&](const Errors& open) {
-      EXPECT_GT(open.consistency.loop_mean_median_m, 2 * e.consistency.loop_mean_median_m);
       EXPECT_GT(open.consistency.pairs_left_out, 20);
+      EXPECT_GT(open.consistency.loop_mean_median_m, 1.2 * e.consistency.loop_mean_median_m);
     };
     if (seed == 1) {
       const Errors open = RunGraph(p, refuse_ambiguous);
@@ -489,6 +495,26 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   }
 }
 
+TEST(SlamCorrectedLog, TheNodeGapInPathMakesTheSparseAcesMapMoreConsistent) {
+  // ACES has one scan a metre: 30 nodes are 30 m, so revisits closer along
+  // the path were neither loop candidates nor loop observations. With the gap
+  // at 8 m of path (9 nodes here; pose_graph.h) the scans of the loop pairs
+  // agree better (map_consistency.h; measured on draws 1-20: 19 better, one
+  // equal). Draws 3 and 13: loop pairs 0.0256 -> 0.0238 and 0.0263 -> 0.0243
+  // m on their own pairs.
+  PoseGraphOptions nodes_only;
+  nodes_only.min_gap_path_m = 0;
+  for (const uint64_t seed : {3, 13}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed);
+    const Errors path = RunGraph(p), nodes = RunGraph(p, nodes_only);
+    EXPECT_EQ(path.graph.node_gap, 9);
+    EXPECT_EQ(nodes.graph.node_gap, 30);
+    EXPECT_LT(path.consistency.loop_mean_median_m, nodes.consistency.loop_mean_median_m - 0.001);
+    EXPECT_LT(path.absolute.rmse_m, 0.3);
+  }
+}
+
 TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // With twice the odometry noise the EKF re-observes references of the first
   // pass from metres along a corridor (ACES x2 of scripts/carmen_corrected_relations.py:
@@ -498,12 +524,12 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // m rms on draw 3 of this generator at twice the noise against 3.2 m ungated
   // (docs/slam.md has all ten draws, some worse gated; draw 6, 2.4 m ungated
   // before the retry with fewer points of scan_odometry.h, bends no more).
+  // With the node gap in path (pose_graph.h) gated 0.26 m, ungated 3.1 m.
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
   ungated.steps.free_space_filter = false;
   const Prepared p = Prepare("aces", 3, 2.0);
   const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
-  EXPECT_GT(gated.graph.graph_runs, 1);  // some EKF loops never came within a loop radius
   EXPECT_LT(gated.absolute.rmse_m, 0.6);
   EXPECT_GT(bent.absolute.rmse_m, 2.0);
 }

@@ -199,6 +199,7 @@ Status PoseGraphOptions::Validate() const {
       rounds < 1 || max_iterations < 1 || threads < 0) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
   }
+  if (!(min_gap_path_m >= 0)) return InvalidArgument("pose graph: min_gap_path must be >= 0 m");
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
@@ -533,16 +534,31 @@ double Objective(const std::vector<std::array<double, 3>>& x, const std::vector<
   return cost;
 }
 
+// The node gap (pose_graph.h, "The gap"): min_node_gap, or the nodes that
+// cover min_gap_path_m at the median step of the initial poses where fewer.
+int NodeGap(const PoseGraphInput& in, const PoseGraphOptions& o) {
+  std::vector<double> step;
+  for (size_t i = 1; i < in.initial.size(); ++i) step.push_back(TranslationDistance(in.initial[i - 1], in.initial[i]));
+  if (step.empty() || !(o.min_gap_path_m > 0)) return o.min_node_gap;
+  const auto mid = step.begin() + step.size() / 2;
+  std::nth_element(step.begin(), mid, step.end());
+  if (!(*mid > 0) || !std::isfinite(*mid)) return o.min_node_gap;
+  const double nodes = std::ceil(o.min_gap_path_m / *mid);
+  return nodes < o.min_node_gap ? std::max(1, static_cast<int>(nodes)) : o.min_node_gap;
+}
+
 }  // namespace
 
-Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
+Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& options,
                                       const PoseGraphProgress& progress) {
-  OM_RETURN_IF_ERROR(o.Validate());
+  OM_RETURN_IF_ERROR(options.Validate());
   const int n = static_cast<int>(in.initial.size());
   if (n == 0) return FailedPrecondition("pose graph: no nodes");
   if (static_cast<int>(in.stamps_s.size()) != n || static_cast<int>(in.scans.size()) != n) {
     return InvalidArgument("pose graph: stamps, initial poses and scans must have one entry per node");
   }
+  PoseGraphOptions o = options;
+  o.min_node_gap = NodeGap(in, options);  // in the result (node_gap)
   OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, progress));
   if (runs.size() > 1) {
     // Some of the EKF's loops never came within reach of the graph's own
@@ -581,6 +597,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   res.loop_observations_left_out = best.gated_left;
   res.graph_runs = static_cast<int>(runs.size());
   res.graph_run_kept = best.name;
+  res.node_gap = o.min_node_gap;
   for (int i = 0; i < n; ++i) {
     res.poses.push_back({in.stamps_s[i], {best.x[i][0], best.x[i][1], NormalizeAngle(best.x[i][2])}});
   }

@@ -105,6 +105,17 @@
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
+// The gap. Every use of `min_node_gap` above (loop candidates, their spread
+// over passes, which EKF observations are loops, place candidates) counts
+// nodes, and a node is a scan: 30 nodes are 3 m of path on FR079 (a scan
+// every 0.1 m), 6 m on MIT, 20 m on the subsampled Intel log and 30 m on
+// ACES (one a metre). Where 30 nodes cover more than `min_gap_path_m` at the
+// log's median step (the chained steps), the gap is the nodes that cover it
+// (ACES 9, Intel 12-13; FR079 and MIT keep 30). Measured on ACES draws 1-20
+// (9 nodes): the loop pairs' scan consistency (map_consistency.h) 0.0249 ->
+// 0.0238 m, better on 19 draws and equal on one, ATE against the corrected
+// poses 0.213 -> 0.207 m; Intel draws 1-10: 0.0205 -> 0.0203 m, ATE 0.087 ->
+// 0.086 m. Any gap from 3 to 9 nodes gave ACES about the same (docs/slam.md).
 // The PSM matches of the loop and place searches run on `threads` threads and
 // are merged in order: the result does not depend on the thread count.
 // Needs EkfSlamOptions::keep_scans.
@@ -132,7 +143,9 @@ struct PoseGraphOptions {
   double loop_radius_per_m = 0.02;    // m of radius per m of path between the two nodes
   double max_loop_radius_m = 4.0;     // m, cap
   int loop_stride = 3;                // nodes; every loop_stride-th node searches
-  int min_node_gap = 30;              // nodes; closer in time are not loop candidates
+  int min_node_gap = 30;              // nodes; closer in time are not loop candidates, or fewer (below)
+  double min_gap_path_m = 8.0;        // m; ... the nodes that cover this much path at the median step,
+                                      // where fewer than min_node_gap do (0 = off): see "gap" below
   int max_candidates = 3;             // matches tried per searching node
   double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
   int grid_every = 4;                 // only every grid_every-th searching node runs the grid
@@ -173,6 +186,7 @@ struct PoseGraphOptions {
     v("max_loop_radius", max_loop_radius_m, "m");
     v("loop_stride", loop_stride, "nodes");
     v("min_node_gap", min_node_gap, "nodes");
+    v("min_gap_path", min_gap_path_m, "m");
     v("max_candidates", max_candidates, "matches");
     v("grid_step", grid_step_m, "m");
     v("grid_every", grid_every, "searching nodes");
@@ -218,6 +232,7 @@ struct PoseGraphResult {
   int grid_matches = 0;           // extra matches from the start grid
   int matches_seen_through = 0;   // loop, grid and place matches refused: their scans see through each other
   int rounds = 0;                 // optimisations run (in the run kept)
+  int node_gap = 0;               // nodes, the gap used (min_node_gap, or fewer on a sparse log)
   int loop_observations_left_out = 0;  // EKF loop observations not in the run kept
   int graph_runs = 1;             // runs compared (see above)
   std::string graph_run_kept = "gated";  // "gated", "gated, late observations" or "ungated"

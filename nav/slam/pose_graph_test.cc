@@ -131,6 +131,21 @@ TEST(PoseGraph, NoisySquareLoopClosesWithinTheChainBound) {
       << "open chain ended " << open_end_error << " m off";
 }
 
+TEST(PoseGraph, TheNodeGapCoversMinGapPathOnASparseChain) {
+  // 0.5 m between nodes: 30 nodes are 15 m of path, so 8 m take 16 nodes.
+  const NoisyChain c = MakeSquare(7, 0.02, 0.01);
+  auto r = OptimizeGraph(c.input, PoseGraphOptions{});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->node_gap, 16);
+  PoseGraphOptions o;
+  o.min_gap_path_m = 0;  // off: the node count alone
+  EXPECT_EQ(OptimizeGraph(c.input, o)->node_gap, 30);
+  o.min_gap_path_m = 20;  // more than 30 nodes cover: 30
+  EXPECT_EQ(OptimizeGraph(c.input, o)->node_gap, 30);
+  o.min_gap_path_m = -1;
+  EXPECT_FALSE(OptimizeGraph(c.input, o).ok());
+}
+
 TEST(PoseGraph, AnEkfLoopBeyondTheLoopRadiusIsStillClosed) {
   // The EKF's loop observation (an observation edge 40 nodes back) says the
   // last node is back at the start, where the chain ends metres off: beyond
