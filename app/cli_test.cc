@@ -112,6 +112,7 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     EXPECT_GT(c.at("mean_median_m").get<double>(), 0.002);
     EXPECT_LT(c.at("mean_median_m").get<double>(), 0.03);
     EXPECT_LE(c.at("worst").size(), 5u);
+    EXPECT_LE(c.at("disagreeing_pairs").get<int>(), c.at("pairs").get<int>());
     // trajectory.txt: the header, then one pose per processed scan.
     std::ifstream tf(dir + "/trajectory.txt");
     std::string line;

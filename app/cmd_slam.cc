@@ -42,8 +42,14 @@ struct SlamRun {
   std::unique_ptr<nav::EkfSlam> slam;
   std::vector<nav::TimedPose> poses;
   std::vector<std::pair<int, int>> loops;  // node pairs the back end closed a loop between (the picture's)
+  std::vector<std::pair<int, int>> disagreeing;  // node pairs of reference scans that disagree (the picture's)
   nlohmann::json info;
 };
+
+// A pair of reference scans whose median point-to-surface distance is above
+// this disagrees (the map picture and `disagreeing_pairs`): five times the
+// 0.02 m typical of the real logs measured (docs/slam.md).
+inline constexpr double kDisagreeingPairM = 0.1;
 
 // The EKF's loop closures for the picture: its accepted place and
 // caller-supplied closures, and its re-observations of references taken at
@@ -90,8 +96,12 @@ nlohmann::json ConsistencyJson(const nav::MapConsistency& c, const nav::PlacedSc
                  {"points", worst[i].points},
                  {"loop", worst[i].loop}});
   }
+  const auto disagreeing = std::count_if(c.pairs.begin(), c.pairs.end(), [](const nav::PairConsistency& p) {
+    return p.median_m > kDisagreeingPairM;
+  });
   return {{"pairs", c.pairs.size()},
           {"pairs_left_out", c.pairs_left_out},
+          {"disagreeing_pairs", disagreeing},
           {"loop_pairs", c.loop_pairs},
           {"mean_median_m", c.mean_median_m},
           {"loop_mean_median_m", c.loop_mean_median_m},
@@ -100,11 +110,10 @@ nlohmann::json ConsistencyJson(const nav::MapConsistency& c, const nav::PlacedSc
 
 // The consistency of the map's reference scans at `m`'s poses, on the pairs
 // they overlap in at `pairs_from`'s poses (the same scans).
-Result<nlohmann::json> MapConsistencyOf(const nav::PlacedScans& m, const nav::PlacedScans& pairs_from) {
+Result<nav::MapConsistency> MapConsistencyOf(const nav::PlacedScans& m, const nav::PlacedScans& pairs_from) {
   OM_ASSIGN_OR_RETURN(std::vector<nav::OverlappingPair> pairs,
                       nav::OverlappingScanPairs(pairs_from.scans, pairs_from.X_MB));
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency c, nav::EvaluateMapConsistency(m.scans, m.X_MB, pairs));
-  return ConsistencyJson(c, m);
+  return nav::EvaluateMapConsistency(m.scans, m.X_MB, pairs);
 }
 
 Result<SlamRun> RunSlam(const SlamArgs& a) {
@@ -188,7 +197,13 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   }
   const auto t2 = std::chrono::steady_clock::now();
   const nav::PlacedScans map = nav::ReferenceScansAt(*run.slam, run.poses);
-  OM_ASSIGN_OR_RETURN(run.info["map_consistency"], MapConsistencyOf(map, map));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency consistency, MapConsistencyOf(map, map));
+  for (const nav::PairConsistency& p : consistency.pairs) {
+    if (p.median_m > kDisagreeingPairM) {
+      run.disagreeing.emplace_back(run.slam->references()[p.a].node, run.slam->references()[p.b].node);
+    }
+  }
+  run.info["map_consistency"] = ConsistencyJson(consistency, map);
   run.info["map_consistency"]["seconds"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
   return run;
@@ -259,8 +274,9 @@ Result<std::vector<uint8_t>> EncodePng(const cv::Mat& img) {
 
 // Map picture: every reference scan's points at the trajectory's pose of the
 // scan it was taken at, the trajectory in red, the loop closures the back end
-// kept in green (EKF: EkfLoopClosures; graph: its loop edges), a scale bar
-// and a legend.
+// kept in green (EKF: EkfLoopClosures; graph: its loop edges), the pairs of
+// reference scans that disagree (kDisagreeingPairM) in orange between their
+// poses, a scale bar and a legend.
 Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   std::vector<Point2> pts;
   for (const nav::ReferenceScan& r : run.slam->references()) {
@@ -273,8 +289,14 @@ Result<std::vector<uint8_t>> DrawMap(const SlamRun& run) {
   const int nodes = static_cast<int>(run.poses.size());
   Canvas c = MakeCanvas(extent, "red: trajectory (" + std::to_string(nodes) + " scans) | green: " +
                                     std::to_string(run.loops.size()) + " loop closures (" +
-                                    run.info.value("backend", "") + ")");
+                                    run.info.value("backend", "") + ") | orange: " +
+                                    std::to_string(run.disagreeing.size()) + " scan pairs disagreeing by > 0.1 m");
   for (const auto& p : pts) c.Dot(p, cv::Vec3b(0, 0, 0));
+  for (const auto& [a, b] : run.disagreeing) {
+    if (a < 0 || b < 0 || a >= nodes || b >= nodes) continue;
+    cv::line(c.img, c.Px(run.poses[a].pose.x, run.poses[a].pose.y), c.Px(run.poses[b].pose.x, run.poses[b].pose.y),
+             cv::Scalar(0, 140, 255), 2, cv::LINE_AA);
+  }
   for (const auto& [a, b] : run.loops) {
     if (a < 0 || b < 0 || a >= nodes || b >= nodes) continue;
     const cv::Point pb = c.Px(run.poses[b].pose.x, run.poses[b].pose.y);
@@ -365,8 +387,8 @@ Status RunTrajectoryError(const SlamArgs& a) {
   // log's poses are a SLAM result too).
   const nav::PlacedScans estimate = nav::ReferenceScansAt(*run.slam, run.poses);
   const nav::PlacedScans at_reference = nav::AtPosesOf(estimate, reference);
-  OM_ASSIGN_OR_RETURN(nlohmann::json estimate_consistency, MapConsistencyOf(estimate, at_reference));
-  OM_ASSIGN_OR_RETURN(nlohmann::json reference_consistency, MapConsistencyOf(at_reference, at_reference));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency estimate_consistency, MapConsistencyOf(estimate, at_reference));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency reference_consistency, MapConsistencyOf(at_reference, at_reference));
   if (!a.picture.empty()) {
     OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
     OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));
@@ -381,7 +403,8 @@ Status RunTrajectoryError(const SlamArgs& a) {
                           {"rotation_rmse_deg", e.rotation_rmse_deg},
                           {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}},
                           {"map_consistency_on_reference_pairs",
-                           {{"estimate", estimate_consistency}, {"reference", reference_consistency}}}});
+                           {{"estimate", ConsistencyJson(estimate_consistency, estimate)},
+                            {"reference", ConsistencyJson(reference_consistency, at_reference)}}}});
 }
 
 // The options every SLAM command takes: the log, the back end, the range gate
