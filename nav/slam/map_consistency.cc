@@ -42,6 +42,7 @@ Surface MakeSurface(const PolarScan& s) {
     out.pts->bin.push_back(i);
     out.pts->segment.push_back(s.segment[i]);
   }
+  if (out.pts->p.empty()) return out;  // no tree: nanoflann refuses an empty one; nothing to score
   out.tree = std::make_unique<Tree>(2, *out.pts, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   out.tree->buildIndex();
   return out;
@@ -56,7 +57,7 @@ double SegmentDistance(const Point2& q, const Point2& a, const Point2& b) {
 // Distances (m) from the points of `from`, placed in `to`'s frame by X_TF,
 // to `to`'s surface; those within max_m are appended.
 void ScoreInto(const Surface& from, const Surface& to, const Pose2& X_TF, double max_m, std::vector<double>* out) {
-  if (to.pts->p.empty()) return;
+  if (!to.tree) return;
   const SurfacePoints& tp = *to.pts;
   for (const Point2& f : from.pts->p) {
     const Point2 q = X_TF * f;

@@ -160,6 +160,12 @@ TEST(MapConsistency, BadInputIsAnErrorThatSaysWhat) {
   MapConsistencyOptions bad;
   bad.max_point_distance_m = std::nan("");
   EXPECT_FALSE(EvaluateMapConsistency(r.Pointers(), r.X_MB, pairs, bad).ok());
+  // Scans without a reading score nothing: their pairs are left out.
+  const std::vector<PolarScan> empty(2);
+  auto none = EvaluateMapConsistency({&empty[0], &empty[1]}, {Pose2{}, Pose2{}}, {{0, 1}});
+  ASSERT_TRUE(none.ok()) << none.status().message();
+  EXPECT_EQ(none->pairs_left_out, 1);
+  EXPECT_EQ(none->mean_median_m, 0);
   // A pose that is not finite leaves its pairs out, without an error.
   std::vector<Pose2> nan_pose = r.X_MB;
   nan_pose[0].x = std::nan("");
