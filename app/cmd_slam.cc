@@ -108,14 +108,6 @@ nlohmann::json ConsistencyJson(const nav::MapConsistency& c, const nav::PlacedSc
           {"worst", w}};
 }
 
-// The consistency of the map's reference scans at `m`'s poses, on the pairs
-// they overlap in at `pairs_from`'s poses (the same scans).
-Result<nav::MapConsistency> MapConsistencyOf(const nav::PlacedScans& m, const nav::PlacedScans& pairs_from) {
-  OM_ASSIGN_OR_RETURN(std::vector<nav::OverlappingPair> pairs,
-                      nav::OverlappingScanPairs(pairs_from.scans, pairs_from.X_MB));
-  return nav::EvaluateMapConsistency(m.scans, m.X_MB, pairs);
-}
-
 Result<SlamRun> RunSlam(const SlamArgs& a) {
   if (a.backend != "ekf" && a.backend != "graph" && a.backend != "scan") {
     return InvalidArgument("--backend must be ekf, graph or scan, got '" + a.backend + "'");
@@ -197,7 +189,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   }
   const auto t2 = std::chrono::steady_clock::now();
   const nav::PlacedScans map = nav::ReferenceScansAt(*run.slam, run.poses);
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency consistency, MapConsistencyOf(map, map));
+  OM_ASSIGN_OR_RETURN(const std::vector<nav::OverlappingPair> pairs, nav::OverlappingScanPairs(map.scans, map.X_MB));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency consistency, nav::EvaluateMapConsistency(map.scans, map.X_MB, pairs));
   for (const nav::PairConsistency& p : consistency.pairs) {
     if (p.median_m > kDisagreeingPairM) {
       run.disagreeing.emplace_back(run.slam->references()[p.a].node, run.slam->references()[p.b].node);
@@ -387,8 +380,12 @@ Status RunTrajectoryError(const SlamArgs& a) {
   // log's poses are a SLAM result too).
   const nav::PlacedScans estimate = nav::ReferenceScansAt(*run.slam, run.poses);
   const nav::PlacedScans at_reference = nav::AtPosesOf(estimate, reference);
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency estimate_consistency, MapConsistencyOf(estimate, at_reference));
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency reference_consistency, MapConsistencyOf(at_reference, at_reference));
+  OM_ASSIGN_OR_RETURN(const std::vector<nav::OverlappingPair> pairs,
+                      nav::OverlappingScanPairs(at_reference.scans, at_reference.X_MB));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency estimate_consistency,
+                      nav::EvaluateMapConsistency(estimate.scans, estimate.X_MB, pairs));
+  OM_ASSIGN_OR_RETURN(nav::MapConsistency reference_consistency,
+                      nav::EvaluateMapConsistency(at_reference.scans, at_reference.X_MB, pairs));
   if (!a.picture.empty()) {
     OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
     OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));

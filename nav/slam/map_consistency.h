@@ -2,11 +2,10 @@
 // trajectory that needs no reference. For every pair of scans whose poses
 // overlap (close in position and heading, and neither scan's beams toward the
 // other's origin stopped short of it: two sides of a wall are not compared),
-// each point of one scan is placed
-// in the other's frame and its distance to the other scan's surface taken:
-// to the nearest point, or to the line joining that point to a neighbouring
-// point of the same segment when that is nearer (point-to-line, as in Censi's
-// PL-ICP). Points further than `max_point_distance_m` from the other scan are
+// each point of one scan is placed in the other's frame and its distance to
+// the other scan's surface taken: to the nearest point, or to the line
+// joining that point to a neighbouring point of the same segment when that is
+// nearer (point-to-line, as in Censi's PL-ICP). Points further than `max_point_distance_m` from the other scan are
 // not scored (what one scan saw and the other did not). A pair's figure is the
 // median over both scans' scored points; the map's the mean over its pairs,
 // and the same over its loop pairs (scans far apart along the path).

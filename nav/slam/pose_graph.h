@@ -145,7 +145,7 @@ struct PoseGraphOptions {
   int loop_stride = 3;                // nodes; every loop_stride-th node searches
   int min_node_gap = 30;              // nodes; closer in time are not loop candidates, or fewer (below)
   double min_gap_path_m = 8.0;        // m; ... the nodes that cover this much path at the median step,
-                                      // where fewer than min_node_gap do (0 = off): see "gap" below
+                                      // where fewer than min_node_gap do (0 = off): "The gap" above
   int max_candidates = 3;             // matches tried per searching node
   double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
   int grid_every = 4;                 // only every grid_every-th searching node runs the grid
