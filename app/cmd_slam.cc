@@ -196,6 +196,10 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
       run.disagreeing.emplace_back(run.slam->references()[p.a].node, run.slam->references()[p.b].node);
     }
   }
+  spdlog::info("map consistency: {:.4f} m (mean of the pairs' median point-to-line distances) over {} "
+               "reference-scan pairs ({:.4f} m over {} loop pairs), {} disagreeing by more than {} m",
+               consistency.mean_median_m, consistency.pairs.size(), consistency.loop_mean_median_m,
+               consistency.loop_pairs, run.disagreeing.size(), kDisagreeingPairM);
   run.info["map_consistency"] = ConsistencyJson(consistency, map);
   run.info["map_consistency"]["seconds"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
@@ -386,6 +390,9 @@ Status RunTrajectoryError(const SlamArgs& a) {
                       nav::EvaluateMapConsistency(estimate.scans, estimate.X_MB, pairs));
   OM_ASSIGN_OR_RETURN(nav::MapConsistency reference_consistency,
                       nav::EvaluateMapConsistency(at_reference.scans, at_reference.X_MB, pairs));
+  spdlog::info("against the reference: {:.3f} m rms; the scans agree to {:.4f} m at the estimate's poses and "
+               "{:.4f} m at the reference's, on the reference's {} pairs",
+               e.rmse_m, estimate_consistency.mean_median_m, reference_consistency.mean_median_m, pairs.size());
   if (!a.picture.empty()) {
     OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
     OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));
