@@ -243,7 +243,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_LT(e.loops.translational_error_mean, 0.2);
   EXPECT_LT(e.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(e.graph.place_loops, 0);
-  // The map as a whole: 0.085-0.10 m rms against the corrected poses (this
+  // The map as a whole: 0.08-0.10 m rms against the corrected poses (this
   // draw and the script's four, docs/slam.md), and the scans agree better
   // at the graph's poses than at the corrected ones: 0.020 against 0.029 m.
   EXPECT_LT(e.absolute.rmse_m, 0.2);
