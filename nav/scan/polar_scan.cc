@@ -133,25 +133,35 @@ std::vector<Point2> PolarScan::Points() const {
   return p;
 }
 
+std::array<double, 3> ReadingsToward(const PolarScan& s, const Point2& p_S) {
+  const int n = s.size();
+  std::array<double, 3> r{0, 0, 0};
+  if (n == 0 || !(s.angle_increment > 0)) return r;
+  double u = (std::atan2(p_S.y, p_S.x) - s.angle_min) / s.angle_increment;  // bins from bin 0
+  const double turn = 2 * std::numbers::pi / s.angle_increment;               // bins per turn
+  u -= turn * std::floor(u / turn);                                           // 0 <= u < one turn
+  const int i = static_cast<int>(std::lround(u));
+  for (int d = -1; d <= 1; ++d) {
+    int j = i + d;
+    if (s.full_circle) j = ((j % n) + n) % n;
+    if (j >= 0 && j < n && s.Valid(j)) r[d + 1] = s.range[j];
+  }
+  return r;
+}
+
 std::vector<uint8_t> SeenThrough(const PolarScan& a, const PolarScan& b, const Pose2& X_BA,
                                  double margin_m, double margin_rel) {
-  const int n = b.size();
   std::vector<uint8_t> out(a.size(), 0);
-  if (!b.single_viewpoint || n == 0 || !(b.angle_increment > 0)) return out;
-  const auto reading = [&](int i) -> double {  // b's range on bin i, 0 = none
-    if (b.full_circle) i = ((i % n) + n) % n;
-    return (i >= 0 && i < n && b.Valid(i)) ? b.range[i] : 0.0;
-  };
+  if (!b.single_viewpoint) return out;
   const double c = std::cos(X_BA.theta), s = std::sin(X_BA.theta);
   for (int k = 0; k < a.size(); ++k) {
     if (!a.Valid(k)) continue;
     const double ax = a.range[k] * a.cos_b[k], ay = a.range[k] * a.sin_b[k];
-    const double x = X_BA.x + c * ax - s * ay, y = X_BA.y + s * ax + c * ay;
-    const double rho = std::hypot(x, y);
-    const int i = static_cast<int>(std::lround((std::atan2(y, x) - b.angle_min) / b.angle_increment));
-    if (!b.full_circle && (i < 1 || i >= n - 1)) continue;
+    const Point2 p{X_BA.x + c * ax - s * ay, X_BA.y + s * ax + c * ay};
+    const double rho = std::hypot(p.x, p.y);
     const double need = rho + margin_m + margin_rel * rho;
-    out[k] = reading(i - 1) > need && reading(i) > need && reading(i + 1) > need;
+    const std::array<double, 3> r = ReadingsToward(b, p);
+    out[k] = r[0] > need && r[1] > need && r[2] > need;
   }
   return out;
 }

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -80,6 +81,11 @@ Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
 // `out_range` gets 0 where nothing projects; `out_segment` the src segment or -1.
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment);
+
+// The readings of `s` toward `p_S` (a point in its polar frame): the bin
+// nearest that bearing and both its neighbours (wrapping on a full circle),
+// m, 0 where a bin has no valid reading or lies outside the field of view.
+std::array<double, 3> ReadingsToward(const PolarScan& s, const Point2& p_S);
 
 // Points of `a` that lie in the free space `b` observed: placed by `X_BA`
 // (a's origin S in b's origin S), a's point is nearer to b's origin than b's

@@ -83,15 +83,8 @@ void ScoreInto(const Surface& from, const Surface& to, const Pose2& X_TF, double
 // neighbours, each valid.
 bool Blocked(const PolarScan& s, const Point2& p_S, double margin_m) {
   const double d = std::hypot(p_S.x, p_S.y);
-  if (s.size() == 0 || !(s.angle_increment > 0)) return false;
-  double u = (std::atan2(p_S.y, p_S.x) - s.angle_min) / s.angle_increment;
-  const double turn = 2 * std::numbers::pi / s.angle_increment;  // bins per turn
-  u -= turn * std::floor(u / turn);                                // 0 <= u < one turn
-  const int i = static_cast<int>(std::lround(u));
-  const int n = s.size();
-  for (const int k : {i - 1, i, i + 1}) {
-    const int j = s.full_circle ? ((k % n) + n) % n : k;
-    if (j < 0 || j >= n || !s.Valid(j) || s.range[j] >= d - margin_m) return false;
+  for (const double r : ReadingsToward(s, p_S)) {
+    if (!(r > 0) || r >= d - margin_m) return false;
   }
   return true;
 }
