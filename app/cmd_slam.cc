@@ -382,17 +382,10 @@ Status RunTrajectoryError(const SlamArgs& a) {
   // The estimate and the reference on the pairs the reference's poses
   // overlap in: which of the two the scans agree with better (a corrected
   // log's poses are a SLAM result too).
-  const nav::PlacedScans estimate = nav::ReferenceScansAt(*run.slam, run.poses);
-  const nav::PlacedScans at_reference = nav::AtPosesOf(estimate, reference);
-  OM_ASSIGN_OR_RETURN(const std::vector<nav::OverlappingPair> pairs,
-                      nav::OverlappingScanPairs(at_reference.scans, at_reference.X_MB));
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency estimate_consistency,
-                      nav::EvaluateMapConsistency(estimate.scans, estimate.X_MB, pairs));
-  OM_ASSIGN_OR_RETURN(nav::MapConsistency reference_consistency,
-                      nav::EvaluateMapConsistency(at_reference.scans, at_reference.X_MB, pairs));
+  OM_ASSIGN_OR_RETURN(const nav::ReferenceConsistency c, nav::CompareWithReference(*run.slam, run.poses, reference));
   spdlog::info("against the reference: {:.3f} m rms; the scans agree to {:.4f} m at the estimate's poses and "
                "{:.4f} m at the reference's, on the reference's {} pairs",
-               e.rmse_m, estimate_consistency.mean_median_m, reference_consistency.mean_median_m, pairs.size());
+               e.rmse_m, c.at_estimate.mean_median_m, c.at_reference.mean_median_m, c.pairs);
   if (!a.picture.empty()) {
     OM_ASSIGN_OR_RETURN(std::vector<uint8_t> png, DrawAlignment(run.poses, reference, e, a.backend));
     OM_RETURN_IF_ERROR(WriteFileAtomically(a.picture, png));
@@ -407,8 +400,8 @@ Status RunTrajectoryError(const SlamArgs& a) {
                           {"rotation_rmse_deg", e.rotation_rmse_deg},
                           {"alignment_X_RM", {e.X_RM.x, e.X_RM.y, e.X_RM.theta}},
                           {"map_consistency_on_reference_pairs",
-                           {{"estimate", ConsistencyJson(estimate_consistency, estimate)},
-                            {"reference", ConsistencyJson(reference_consistency, at_reference)}}}});
+                           {{"estimate", ConsistencyJson(c.at_estimate, c.estimate)},
+                            {"reference", ConsistencyJson(c.at_reference, c.reference)}}}});
 }
 
 // The options every SLAM command takes: the log, the back end, the range gate

@@ -180,21 +180,16 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
               e.ekf.translational_error_mean, all->translational_error_mean, all->translational_error_std,
               all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations, absolute->rmse_m,
               absolute->max_m);
-  const PlacedScans placed = ReferenceScansAt(*slam, g->poses);
-  const PlacedScans at_corrected = AtPosesOf(placed, p.corrected);
-  auto pairs = OverlappingScanPairs(at_corrected.scans, at_corrected.X_MB);
-  EXPECT_TRUE(pairs.ok());
-  if (!pairs.ok()) return e;
-  auto mine = EvaluateMapConsistency(placed.scans, placed.X_MB, *pairs);
-  auto corrected = EvaluateMapConsistency(at_corrected.scans, at_corrected.X_MB, *pairs);
-  EXPECT_TRUE(mine.ok() && corrected.ok());
-  if (!mine.ok() || !corrected.ok()) return e;
-  std::printf("consistency on %zu pairs (%d loop pairs): graph %.4f m (loops %.4f, %d left out), corrected %.4f m "
+  auto c = CompareWithReference(*slam, g->poses, p.corrected);
+  EXPECT_TRUE(c.ok()) << c.status().message();
+  if (!c.ok()) return e;
+  const MapConsistency &mine = c->at_estimate, &corrected = c->at_reference;
+  std::printf("consistency on %d pairs (%d loop pairs): graph %.4f m (loops %.4f, %d left out), corrected %.4f m "
               "(loops %.4f)\n",
-              pairs->size(), corrected->loop_pairs, mine->mean_median_m, mine->loop_mean_median_m,
-              mine->pairs_left_out, corrected->mean_median_m, corrected->loop_mean_median_m);
-  e.consistency = *mine;
-  e.corrected_consistency = *corrected;
+              c->pairs, corrected.loop_pairs, mine.mean_median_m, mine.loop_mean_median_m, mine.pairs_left_out,
+              corrected.mean_median_m, corrected.loop_mean_median_m);
+  e.consistency = mine;
+  e.corrected_consistency = corrected;
   e.absolute = *absolute;
   e.all = *all;
   e.loops = *loops;

@@ -218,14 +218,23 @@ PlacedScans ReferenceScansAt(const EkfSlam& slam, const std::vector<TimedPose>& 
   return m;
 }
 
-PlacedScans AtPosesOf(const PlacedScans& scans, const std::vector<TimedPose>& trajectory, double max_dt_s) {
+Result<ReferenceConsistency> CompareWithReference(const EkfSlam& slam, const std::vector<TimedPose>& estimate,
+                                                  const std::vector<TimedPose>& reference,
+                                                  const MapConsistencyOptions& o, double max_dt_s) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  PlacedScans m = scans;
-  for (size_t k = 0; k < m.X_MB.size(); ++k) {
-    const TimedPose* p = NearestInTime(trajectory, m.stamp_s[k], max_dt_s);
-    m.X_MB[k] = p ? p->pose : Pose2{nan, nan, nan};
+  ReferenceConsistency c;
+  c.estimate = ReferenceScansAt(slam, estimate);
+  c.reference = c.estimate;
+  for (size_t k = 0; k < c.reference.X_MB.size(); ++k) {
+    const TimedPose* p = NearestInTime(reference, c.reference.stamp_s[k], max_dt_s);
+    c.reference.X_MB[k] = p ? p->pose : Pose2{nan, nan, nan};
   }
-  return m;
+  OM_ASSIGN_OR_RETURN(const std::vector<OverlappingPair> pairs,
+                      OverlappingScanPairs(c.reference.scans, c.reference.X_MB, o));
+  c.pairs = static_cast<int>(pairs.size());
+  OM_ASSIGN_OR_RETURN(c.at_estimate, EvaluateMapConsistency(c.estimate.scans, c.estimate.X_MB, pairs, o));
+  OM_ASSIGN_OR_RETURN(c.at_reference, EvaluateMapConsistency(c.reference.scans, c.reference.X_MB, pairs, o));
+  return c;
 }
 
 }  // namespace omnimerge::nav

@@ -73,8 +73,8 @@ Result<std::vector<OverlappingPair>> OverlappingScanPairs(const std::vector<cons
 
 // `scans[k]` (polar origin placed in the base by its X_BS) at base pose
 // X_MB[k]; `pairs` from OverlappingScanPairs, of these poses or another
-// trajectory's (to score two trajectories on the same pairs). Errors: sizes differ, a null scan, a pair index out of
-// range, bad options.
+// trajectory's (to score two trajectories on the same pairs). Errors: sizes
+// differ, a null scan, a pair index out of range, bad options.
 Result<MapConsistency> EvaluateMapConsistency(const std::vector<const PolarScan*>& scans,
                                               const std::vector<Pose2>& X_MB, const std::vector<OverlappingPair>& pairs,
                                               const MapConsistencyOptions& options = {});
@@ -88,9 +88,19 @@ struct PlacedScans {
   std::vector<double> stamp_s;
 };
 PlacedScans ReferenceScansAt(const EkfSlam& slam, const std::vector<TimedPose>& poses);
-// The same scans at another trajectory's poses (a corrected log's, say): the
-// pose of `trajectory` nearest in time to each stamp, within max_dt_s, else
-// not finite. `trajectory` sorted by stamp.
-PlacedScans AtPosesOf(const PlacedScans& scans, const std::vector<TimedPose>& trajectory, double max_dt_s = 0.05);
+
+// The estimate against a reference trajectory (a corrected log's, say): the
+// map's reference scans at `estimate`'s poses and at `reference`'s (the pose
+// nearest in time to each scan's stamp, within max_dt_s, else not finite),
+// both scored on the pairs the scans overlap in at the reference's poses:
+// which of the two the scans agree with better. `reference` sorted by stamp.
+struct ReferenceConsistency {
+  PlacedScans estimate, reference;
+  int pairs = 0;                           // asked for (the reference's)
+  MapConsistency at_estimate, at_reference;
+};
+Result<ReferenceConsistency> CompareWithReference(const EkfSlam& slam, const std::vector<TimedPose>& estimate,
+                                                  const std::vector<TimedPose>& reference,
+                                                  const MapConsistencyOptions& options = {}, double max_dt_s = 0.05);
 
 }  // namespace omnimerge::nav
