@@ -4,7 +4,8 @@
 // the reference; the odometry the filter sees is that path with seeded noise
 // on every step (the model of scripts/carmen_corrected_relations.py: 1 sigma
 // 5 % of the step forward + 1 cm, 2 % sideways + 0.5 cm, 10 % of the turn +
-// 0.01 rad), and the relations are those of the reference poses: every
+// 0.01 rad; optionally a bias: the turn grows by a fixed amount per metre
+// travelled, a wheel radius off), and the relations are those of the reference poses: every
 // consecutive pair plus pairs minutes apart within 2 m. Chained scan matching
 // alone ends metres off on the loop relations; the pose graph must close them.
 #include <gtest/gtest.h>
@@ -42,14 +43,15 @@ struct Prepared {
 };
 
 // The corrected log `name` with noisy odometry (the sigmas above times
-// `noise_scale`), and the reference relations.
-Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.0) {
+// `noise_scale`, and `turn_per_m_rad` more turn per metre), and the reference relations.
+Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.0, double turn_per_m_rad = 0) {
   Prepared p;
   // Named after the test and the draw: ctest runs the tests of this file in
   // parallel processes, which must not write each other's logs.
   const std::string stem = ::testing::TempDir() + "/" +
                            ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" + name + "-" +
-                           std::to_string(seed) + "-x" + std::to_string(noise_scale);
+                           std::to_string(seed) + "-x" + std::to_string(noise_scale) + "-b" +
+                           std::to_string(turn_per_m_rad);
   const std::string plain = stem + "-corrected.clf";
   p.log = stem + "-noisy.clf";
   p.remove_log = std::shared_ptr<void>(nullptr, [log = p.log](void*) { std::remove(log.c_str()); });
@@ -82,7 +84,7 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
       const double d = std::hypot(u.x, u.y);
       u.x += N(rng) * noise_scale * (0.05 * d + 0.01);
       u.y += N(rng) * noise_scale * (0.02 * d + 0.005);
-      u.theta += N(rng) * noise_scale * (0.1 * std::abs(u.theta) + 0.01);
+      u.theta += N(rng) * noise_scale * (0.1 * std::abs(u.theta) + 0.01) + turn_per_m_rad * d;
       noisy = noisy * u;
     }
     previous = pose;
@@ -359,13 +361,15 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
     sparse += s.sparse;
   }
   EXPECT_GE(sparse, 6);
-  // The control also leaves out four later changes, each of which closes
-  // this map without the retry as well (0.096, 0.098, 0.099 and 0.109 m
-  // rms): the odometry-translation edges beside the matched steps around the
-  // hinge (pose_graph.h), the place disambiguation needing 2 neighbour pairs
-  // instead of 3, the free-space re-match of the steps (scan_odometry.h), and
-  // refusing loop matches whose scans see through each other (pose_graph.h).
+  // The control also leaves out five later changes, each of which closes
+  // this map without the retry as well (0.096, 0.098, 0.099, 0.109 and 0.130
+  // m rms): the odometry-translation edges beside the matched steps around
+  // the hinge (pose_graph.h), the place disambiguation needing 2 neighbour
+  // pairs instead of 3, the free-space re-match of the steps
+  // (scan_odometry.h), refusing loop matches whose scans see through each
+  // other, and leaving out place matches that conflict (pose_graph.h).
   PoseGraphOptions before;
+  before.place_conflict_m = 0;
   before.odometry_edge_sigma_m = 0;
   before.place_disambiguation_min_hits = 3;
   before.steps.free_space_filter = false;
@@ -508,6 +512,26 @@ TEST(SlamCorrectedLog, TheNodeGapInPathMakesTheSparseAcesMapMoreConsistent) {
     EXPECT_LT(path.consistency.loop_mean_median_m, nodes.consistency.loop_mean_median_m - 0.001);
     EXPECT_LT(path.absolute.rmse_m, 0.3);
   }
+}
+
+TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
+  // ACES whose odometry turns 0.03 rad more per metre, draw 13: the place
+  // search matches node 5 (the start, heading down the west corridor) with
+  // its revisit 268 (a 7.5 m correction) and with nodes 300 and 301, 28 m
+  // further down the same corridor (corrections of 20-21 m, within the 10 %
+  // of path the search allows). Through node 5 the two put nodes 268 and 300
+  // at one place while 32 steps of chain between them say 28 m; the more
+  // plausible (the smaller correction for its radius) is kept (pose_graph.h).
+  // Measured: 0.24 m rms against the corrected poses, 3.1 m without the check
+  // (three loops left 6-8 m open).
+  PoseGraphOptions no_check;
+  no_check.place_conflict_m = 0;
+  const Prepared p = Prepare("aces", 13, 1.0, 0.03);
+  const Errors checked = RunGraph(p), unchecked = RunGraph(p, no_check);
+  EXPECT_GE(checked.graph.place_conflicts, 1);
+  EXPECT_EQ(unchecked.graph.place_conflicts, 0);
+  EXPECT_LT(checked.absolute.rmse_m, 0.4);
+  EXPECT_GT(unchecked.absolute.rmse_m, 2.0);
 }
 
 TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <numeric>
 #include <set>
 #include <string>
 #include <tuple>
@@ -82,6 +83,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
     int j, i;
     Pose2 X_ji;
     Eigen::Matrix3d cov;
+    double correction = 0;  // how far it moves node i, over the radius the place search allows
   };
   // Does PSM, started where loop X_ji (node i in node j's frame) puts node
   // i + d in node j + d's frame, land there? Both passes usually run the same way.
@@ -147,12 +149,42 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       if (ambiguous) continue;
       const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
       if (!WithinPlaceCorrection(implied, pose(i), path[i] - path[j], o.loop_radius_m, po)) continue;
-      per_keyframe[q].push_back({j, i, m->X_PC, m->covariance});
+      const double allowed = o.loop_radius_m + po.radius_per_m * (path[i] - path[j]);
+      per_keyframe[q].push_back({j, i, m->X_PC, m->covariance, TranslationDistance(implied, pose(i)) / allowed});
     }
   });
+  std::vector<Match> all;
+  for (const std::vector<Match>& f : per_keyframe) all.insert(all.end(), f.begin(), f.end());
+  res->place_matches += static_cast<int>(all.size());
+  // Node B.i in A.i's frame, by the chain and by the two loops (and the chain
+  // between their older nodes).
+  const auto chain_and_loops = [&](const Match& A, const Match& B) {
+    return std::pair(pose(A.i).Between(pose(B.i)), A.X_ji.Inverse() * pose(A.j).Between(pose(B.j)) * B.X_ji);
+  };
+  // Conflicts (pose_graph.h): the most plausible match first (the smallest
+  // correction for the radius allowed), each left out that conflicts with
+  // one kept; those kept stay in keyframe order.
+  std::vector<int> order(all.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return all[a].correction < all[b].correction; });
+  std::vector<bool> kept(all.size(), o.place_conflict_m <= 0);
+  for (size_t k = 0; k < order.size() && o.place_conflict_m > 0; ++k) {
+    const Match& B = all[order[k]];
+    bool conflicts = false;
+    for (size_t h = 0; h < k && !conflicts; ++h) {
+      const Match& A = all[order[h]];
+      const double di = std::abs(path[A.i] - path[B.i]), dj = std::abs(path[A.j] - path[B.j]);
+      if (!kept[order[h]] || std::min(di, dj) > o.place_support_path_m) continue;  // both chains long: unknown
+      const auto [chain, loops] = chain_and_loops(A, B);
+      conflicts = TranslationDistance(chain, loops) > o.place_conflict_m + o.place_conflict_fraction * std::max(di, dj);
+    }
+    kept[order[k]] = !conflicts;
+    res->place_conflicts += conflicts ? 1 : 0;
+  }
   std::vector<Match> found;
-  for (const std::vector<Match>& f : per_keyframe) found.insert(found.end(), f.begin(), f.end());
-  res->place_matches += static_cast<int>(found.size());
+  for (size_t k = 0; k < all.size(); ++k) {
+    if (kept[k]) found.push_back(all[k]);
+  }
   res->matches_seen_through += refused;
   // Support: two matches from different keyframes close along the path whose
   // loops agree with the local chains between them; failing that, a node a
@@ -171,9 +203,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
           std::abs(path[A.j] - path[B.j]) > o.place_support_path_m + 2 * o.place_spacing_m) {
         continue;
       }
-      // Node B.i in A.i's frame, by the chain and by the two loops.
-      const Pose2 chain = pose(A.i).Between(pose(B.i));
-      const Pose2 loops = A.X_ji.Inverse() * pose(A.j).Between(pose(B.j)) * B.X_ji;
+      const auto [chain, loops] = chain_and_loops(A, B);
       const double span = std::abs(path[A.i] - path[B.i]) + std::abs(path[A.j] - path[B.j]);
       supported = PlacesAgree(chain, loops, 0.02 * span, o.place);
     }
@@ -203,6 +233,10 @@ Status PoseGraphOptions::Validate() const {
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
+  }
+  if (!(place_conflict_m >= 0) || !(place_conflict_fraction >= 0) ||
+      !std::isfinite(place_conflict_m + place_conflict_fraction)) {
+    return InvalidArgument("pose graph: place_conflict and place_conflict_fraction must be finite and >= 0");
   }
   if (!(loop_max_seen_through > 0 && loop_max_seen_through <= 1)) {
     return InvalidArgument("pose graph: loop_max_seen_through must be in (0, 1]");
@@ -355,8 +389,8 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
       ceres::Solve(so, &problem, &summary);
       ++res.rounds;
     }
-    report("place search: " + std::to_string(res.place_matches) + " matches, " + std::to_string(res.place_loops) +
-               " kept as loops",
+    report("place search: " + std::to_string(res.place_matches) + " matches, " + std::to_string(res.place_conflicts) +
+               " left out for conflicts, " + std::to_string(res.place_loops) + " kept as loops",
            !place_losses.empty());
   }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {

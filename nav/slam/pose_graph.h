@@ -78,7 +78,27 @@
 // `place_support_nodes` before or after i, matched by PSM from where this
 // match predicts it against the node as far from j, lands within
 // `place.agree_m` and `place.agree_rad` of the prediction (sparse logs: the
-// one match kept on ACES with seed-1 noise has no partner). Kept matches
+// one match kept on ACES with seed-1 noise has no partner). Before that,
+// conflicts: two matches whose older nodes (or newer ones) lie within
+// `place_support_path_m` of path, so that the chain on that side is short,
+// put node B.i in A.i's frame by the two loops and that short chain; where
+// this lies more than `place_conflict_m` + `place_conflict_fraction` of the
+// longer chain's path from where the chain between A.i and B.i puts it, one
+// of them is wrong. The matches are taken in order of plausibility (the
+// correction a match makes to node i over the radius the search allows it,
+// smallest first), and each that conflicts with one already taken is left
+// out (`place_conflicts`). Reason: an alias along a corridor passes every
+// check above when its neighbours are aliased too (ACES with odometry
+// turning 0.03 rad more per metre, draw 13: node 5 matched with its revisit
+// 268, a 7.5 m correction, and with nodes 300 and 301, 28 m further down the
+// same corridor, corrections of 20-21 m, within the 10 % of path allowed;
+// the chain puts 268 and 300 28 m apart, the loops at one place). With the
+// check 0.24 m rms against the corrected poses, without it 3.1 m (three loops
+// 6-8 m open). Measured (docs/slam.md, "Place matches that conflict"): ACES
+// draws 1-60 about the same (ATE 0.211 -> 0.213 m, loop pairs 0.0240 m
+// both), Intel draws 1-30 0.088 -> 0.087 m, the biased ACES draws 0.36 ->
+// 0.24 m and 0.51 -> 0.28 m on two of five biases (the others unchanged),
+// FR079 and MIT unchanged to 1 mm. Kept matches
 // become loop edges that are plain least squares (a Cauchy loss from a 15 m
 // error would not pull at all) until the first local round has found the
 // loop edges around them, then Cauchy like the others (switched right after
@@ -158,6 +178,8 @@ struct PoseGraphOptions {
   int place_disambiguation_margin = 2;    // ... and more than any rival by this many
   int place_support_nodes = 2;         // nodes; the predicted-support check looks this far (0 = off)
   double place_support_path_m = 6.0;  // m of path within which two matches may support each other
+  double place_conflict_m = 1.0;       // m, two matches disagreeing by more than this ... (0 = no check)
+  double place_conflict_fraction = 0.1;  // ... plus this fraction of the longer chain conflict
   double loop_max_seen_through = 0.15; // fraction; loop and place matches above are refused, see above
   double loop_covariance_scale = 4.0; // factor on a loop match's covariance
   double loop_cauchy_sigma = 2.0;     // sigmas, Cauchy scale of loop edges
@@ -199,6 +221,8 @@ struct PoseGraphOptions {
     v("place_disambiguation_margin", place_disambiguation_margin, "pairs");
     v("place_support_nodes", place_support_nodes, "nodes");
     v("place_support_path", place_support_path_m, "m");
+    v("place_conflict", place_conflict_m, "m");
+    v("place_conflict_fraction", place_conflict_fraction, "fraction of the path");
     v("loop_max_seen_through", loop_max_seen_through, "fraction");
     v("loop_covariance_scale", loop_covariance_scale, "factor");
     v("loop_cauchy_sigma", loop_cauchy_sigma, "sigmas");
@@ -228,6 +252,7 @@ struct PoseGraphResult {
   int observation_edges_removed = 0;  // robust observation edges dropped as outliers
   int loop_candidates = 0;        // node pairs tried
   int place_matches = 0;          // place-search matches PSM accepted that passed the checks
+  int place_conflicts = 0;        // of them left out: they conflict with a more plausible one
   int place_loops = 0;            // of them kept (supported) and added as edges
   int grid_matches = 0;           // extra matches from the start grid
   int matches_seen_through = 0;   // loop, grid and place matches refused: their scans see through each other

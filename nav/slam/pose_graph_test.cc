@@ -336,6 +336,12 @@ TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphOptions no_seen_through_check;
   no_seen_through_check.loop_max_seen_through = 1;  // off
   EXPECT_TRUE(no_seen_through_check.Validate().ok());
+  PoseGraphOptions bad_conflict;
+  bad_conflict.place_conflict_fraction = -0.1;
+  EXPECT_FALSE(bad_conflict.Validate().ok());
+  PoseGraphOptions no_conflict_check;
+  no_conflict_check.place_conflict_m = 0;  // off
+  EXPECT_TRUE(no_conflict_check.Validate().ok());
 }
 
 }  // namespace
