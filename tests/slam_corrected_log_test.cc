@@ -5,9 +5,10 @@
 // on every step (the model of scripts/carmen_corrected_relations.py: 1 sigma
 // 5 % of the step forward + 1 cm, 2 % sideways + 0.5 cm, 10 % of the turn +
 // 0.01 rad; optionally a bias: the turn grows by a fixed amount per metre
-// travelled, a wheel radius off), and the relations are those of the reference poses: every
-// consecutive pair plus pairs minutes apart within 2 m. Chained scan matching
-// alone ends metres off on the loop relations; the pose graph must close them.
+// travelled, as with a wheel radius off), and the relations are those of the
+// reference poses: every consecutive pair plus pairs minutes apart within
+// 2 m. Chained scan matching alone ends metres off on the loop relations;
+// the pose graph must close them.
 #include <gtest/gtest.h>
 
 #include <algorithm>

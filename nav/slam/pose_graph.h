@@ -94,11 +94,11 @@
 // same corridor, corrections of 20-21 m, within the 10 % of path allowed;
 // the chain puts 268 and 300 28 m apart, the loops at one place). With the
 // check 0.24 m rms against the corrected poses, without it 3.1 m (three loops
-// 6-8 m open). Measured (docs/slam.md, "Place matches that conflict"): ACES
-// draws 1-60 about the same (ATE 0.211 -> 0.213 m, loop pairs 0.0240 m
-// both), Intel draws 1-30 0.088 -> 0.087 m, the biased ACES draws 0.36 ->
-// 0.24 m and 0.51 -> 0.28 m on two of five biases (the others unchanged),
-// FR079 and MIT unchanged to 1 mm. Kept matches
+// 6-8 m open). Measured (docs/slam.md, "Biased odometry, and place matches
+// that conflict"): ACES draws 1-60 about the same (ATE 0.211 -> 0.213 m,
+// loop pairs 0.0240 m both), Intel draws 1-30 0.088 -> 0.087 m, the biased
+// ACES draws 0.36 -> 0.24 m and 0.51 -> 0.28 m on two of five biases (the
+// others about the same), FR079 and MIT within 2 mm. Kept matches
 // become loop edges that are plain least squares (a Cauchy loss from a 15 m
 // error would not pull at all) until the first local round has found the
 // loop edges around them, then Cauchy like the others (switched right after
