@@ -660,6 +660,36 @@ TEST(SlamCorrectedLog, SpreadStartsMakeTheAcesStepsCloserToTheTruth) {
   EXPECT_LT(std::abs(drift[1]), std::abs(drift[0]));
 }
 
+TEST(SlamCorrectedLog, APsmMatchCyclingWithinMillimetresIsAccepted) {
+  // ACES steps 130 -> 131 and 414 -> 415 were odometry fallbacks on every
+  // noise draw: PSM started from the corrected poses' own step does not
+  // converge in 40 iterations, but its last steps are millimetres (2.4 mm /
+  // 1.4 mrad, 1.7 mm / 0.1 mrad), cycling around an answer 1-4 cm and 0.01
+  // rad from the corrected step. Settling (psm.h; off by default, on here
+  // as measured: 4 steps within 5 mm and 5 mrad) accepts such a match; it
+  // must not be a wrong step by the bound of the tests below.
+  const Prepared p = Prepare("aces", 1);
+  const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
+  ASSERT_TRUE(slam);
+  const auto& nodes = slam->nodes();
+  ASSERT_GT(nodes.size(), 416u);
+  const PsmOptions strict = LaserLogSlamOptions(/*for_pose_graph=*/true).steps.psm;
+  PsmOptions settle = strict;
+  settle.settle_steps = 4;
+  settle.settle_translation_m = 0.005;
+  settle.settle_rotation_rad = 0.005;
+  for (const int i : {131, 415}) {
+    SCOPED_TRACE("step to node " + std::to_string(i));
+    const Relation& truth = p.relations[i - 1];
+    ASSERT_NEAR(truth.t2, nodes[i].stamp.seconds(), 1e-3);
+    const PsmMatch cycling = PolarScanMatcher(strict).Match(*nodes[i - 1].scan, *nodes[i].scan, truth.delta);
+    const PsmMatch settled = PolarScanMatcher(settle).Match(*nodes[i - 1].scan, *nodes[i].scan, truth.delta);
+    EXPECT_EQ(cycling.outcome, PsmOutcome::kNotConverged) << cycling.why;
+    ASSERT_TRUE(settled.ok()) << settled.why;
+    EXPECT_FALSE(WrongStep(StepFromMatch(settled), truth.delta));
+  }
+}
+
 TEST(SlamCorrectedLog, FreeSpaceRematchMakesTheAcesStepsCloserToTheTruth) {
   // ACES (people walk its corridors; one keeps pace with the robot at x =
   // -1 m): the same scans and odometry stepped with and without dropping the

@@ -57,6 +57,10 @@ Status PsmOptions::Validate() const {
   if (!(stop_translation_m > 0) || !(stop_rotation_rad > 0)) {
     return InvalidArgument("psm: stop_translation and stop_rotation must be > 0");
   }
+  if (settle_steps < 0 || !(settle_translation_m >= 0) || !(settle_rotation_rad >= 0) ||
+      !std::isfinite(settle_translation_m + settle_rotation_rad)) {
+    return InvalidArgument("psm: settle_steps must be >= 0 and the settle bounds finite and >= 0");
+  }
   if (min_points < 3) return InvalidArgument("psm: min_points must be >= 3");
   if (!(min_overlap >= 0 && min_overlap <= 1)) return InvalidArgument("psm: min_overlap in [0, 1]");
   if (!(max_mean_residual_m > 0)) return InvalidArgument("psm: max_mean_residual must be > 0");
@@ -150,6 +154,7 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
   double last_dt = std::numeric_limits<double>::infinity();
   double last_dth = std::numeric_limits<double>::infinity();
   int small_rounds = 0;
+  int settled = 0;  // translation steps in a row within the settle bounds
   bool converged = false;
   int iter = 0;
   auto cutoff_at = [&](int it) {
@@ -264,6 +269,7 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
       T = Pose2{dx, dy, 0} * (Pose2{0, 0, dth} * T);
       last_dt = std::hypot(dx, dy);
       if (joint) last_dth = std::abs(dth);
+      settled = last_dt < o.settle_translation_m && last_dth < o.settle_rotation_rad ? settled + 1 : 0;
       if (last_dt < o.stop_translation_m && last_dth < o.stop_rotation_rad) {
         if (++small_rounds >= 2) {
           converged = true;
@@ -281,6 +287,8 @@ PsmMatch PolarScanMatcher::Match(const PolarScan& ref, const PolarScan& cur,
     }
   }
   m.iterations = iter;
+  // Still cycling at max_iterations, but within millimetres (header).
+  if (!converged && o.settle_steps > 0 && settled >= o.settle_steps) converged = true;
 
   // Final fit quality and covariance at the final estimate.
   const double cutoff = o.final_cutoff_m;

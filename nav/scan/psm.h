@@ -13,6 +13,20 @@
 //     approximation), weight c^2 / (c^2 + dr_j^2), residuals over the current
 //     cut-off ignored. The cut-off and c shrink over the iterations.
 // until both steps are small for two rounds in a row.
+// Settling: the weights and the cut-off make the fit switch a few bins in and
+// out near its answer, and a match can cycle there with steps of a few
+// millimetres until max_iterations. When the last `settle_steps` translation
+// steps all stayed below `settle_translation_m` and `settle_rotation_rad`,
+// such a match counts as converged (its other checks still apply). Reason:
+// on ACES two of the four steps PSM refused on every noise draw ended like
+// that even when started from the corrected poses themselves (last steps
+// 2.4 mm / 1.4 mrad and 1.7 mm / 0.1 mrad, within 4 cm and 0.01 rad of
+// them), and became odometry fallbacks with 0.1 rad of slack in the graph.
+// Off by default (`settle_steps` 0) for now: with 4 steps, 5 mm and 5 mrad
+// the ACES maps got better on average (docs/slam.md, "PSM settling"), but
+// six of the corrected-log tests' chosen draws and controls moved (controls
+// closed their maps without the change each test is about, two chosen draws
+// got worse), and they have not been chosen again yet.
 //
 // Covariance. Read as: the least-squares covariance s^2 (J^T W J)^-1 of the
 // final fit, with the exact polar Jacobian of a range at fixed bearing on a
@@ -45,6 +59,9 @@ struct PsmOptions {
   double final_cutoff_m = 0.15;         // m, cut-off the annealing ends at
   double stop_translation_m = 0.001;    // m, step below which translation has converged
   double stop_rotation_rad = 0.001;     // rad, step below which orientation has converged
+  int settle_steps = 0;                 // last translation steps that must all stay below ... (0 = off)
+  double settle_translation_m = 0.005;  // m, ... this and ...
+  double settle_rotation_rad = 0.005;   // rad, ... this for a match still cycling at max_iterations
   int joint_from_iteration = 5;         // translation steps from here on also refine rotation
   int min_points = 30;                  // matched bins needed
   double min_overlap = 0.25;            // matched fraction of the smaller scan's valid bins
@@ -67,6 +84,9 @@ struct PsmOptions {
     v("final_cutoff", final_cutoff_m, "m");
     v("stop_translation", stop_translation_m, "m");
     v("stop_rotation", stop_rotation_rad, "rad");
+    v("settle_steps", settle_steps, "steps");
+    v("settle_translation", settle_translation_m, "m");
+    v("settle_rotation", settle_rotation_rad, "rad");
     v("joint_from_iteration", joint_from_iteration, "iteration");
     v("min_points", min_points, "bins");
     v("min_overlap", min_overlap, "fraction");

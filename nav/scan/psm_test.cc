@@ -254,6 +254,12 @@ TEST(Psm, FailureIsAnAnswerWithAReason) {
                          .Match(PrepareScan(a).value(), PrepareScan(a).value());
   EXPECT_EQ(o.outcome, PsmOutcome::kBadInput);
   EXPECT_NE(o.why.find("max_iterations"), std::string::npos);
+  PsmOptions bad_settle;
+  bad_settle.settle_translation_m = std::nan("");
+  EXPECT_FALSE(bad_settle.Validate().ok());
+  PsmOptions settling;
+  settling.settle_steps = 4;
+  EXPECT_TRUE(settling.Validate().ok());
 }
 
 TEST(Psm, InitialGuessWidensTheBasin) {
