@@ -139,11 +139,13 @@ struct Errors {
 // pose graph (LaserLogSlamOptions), keeping the scans either way.
 // `sparse_steps` false: without the retry with fewer points (scan_odometry.h).
 // `free_space` false: without the free-space re-match of the steps, nor the
-// free-space refusal of observations.
+// free-space refusal of observations. `settling` false: without PSM's
+// settling (psm.h), in the steps and the observations.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
-                              bool free_space = true) {
+                              bool free_space = true, bool settling = true) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
+  if (!settling) o.psm.settle_steps = o.steps.psm.settle_steps = 0;
   if (!sparse_steps) o.steps.sparse_min_points = 0;
   o.steps.free_space_filter = o.steps.free_space_filter && free_space;
   if (!free_space) o.max_seen_through = 1.0;
@@ -159,11 +161,13 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
 
 // EKF, then the pose graph, on the prepared log; the relation errors. The
 // graph options' free_space_filter applies to the EKF too (its steps and
-// its refusal of observations whose scans see through each other).
+// its refusal of observations whose scans see through each other), and so
+// does PSM settling off (steps.psm.settle_steps 0).
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
   const std::optional<EkfSlam> slam =
-      RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter);
+      RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter,
+             /*settling=*/graph_options.steps.psm.settle_steps > 0);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
@@ -336,7 +340,8 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
   // The retry with fewer points (scan_odometry.h) matches each within 0.15 m
   // and 0.05 rad of the corrected poses' step (measured: 0.09 m and 0.024 rad
   // at most on this draw, 0.12 m and 0.034 rad on draws 6 and 9), and the map
-  // closes: 0.09 m rms.
+  // closes: 0.09 m rms (the control 0.62 m since the graph's ungated run,
+  // pose_graph.h).
   const Prepared p = Prepare("intel", 4);
   const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false, /*place_search=*/false);
   ASSERT_TRUE(slam);
@@ -368,13 +373,15 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
   // the hinge (pose_graph.h), the place disambiguation needing 2 neighbour
   // pairs instead of 3, the free-space re-match of the steps
   // (scan_odometry.h), refusing loop matches whose scans see through each
-  // other, and leaving out place matches that conflict (pose_graph.h).
+  // other, and leaving out place matches that conflict (pose_graph.h); and
+  // PSM settling (psm.h; 0.096 m without the retry).
   PoseGraphOptions before;
   before.place_conflict_m = 0;
   before.odometry_edge_sigma_m = 0;
   before.place_disambiguation_min_hits = 3;
   before.steps.free_space_filter = false;
   before.loop_max_seen_through = 1.0;
+  before.steps.psm.settle_steps = 0;
   const Errors closed = RunGraph(p), bent = RunGraph(p, before, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);
@@ -398,12 +405,15 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // closer; with it this draw's map is 0.20 m rms, without the odometry
   // edges 0.21 m (the chain 0.28 m short). It leaves out the node gap in
   // path too (pose_graph.h, min_gap_path_m): with it alone, 0.26 m without
-  // the odometry edges.
+  // the odometry edges; and PSM settling (psm.h). With settling and the
+  // graph's ungated run (pose_graph.h) the map is 0.18 m rms, the control
+  // 0.51 m.
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
   no_odometry_edges.steps.free_space_filter = false;
   no_odometry_edges.min_gap_path_m = 0;
+  no_odometry_edges.steps.psm.settle_steps = 0;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -425,12 +435,16 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // where the other's beams passed (more than 15 % of their points; the true
   // loop matches of draws 1-8 have 8.5 % at most, pose_graph.h) are refused.
   // Measured: 0.21 m rms with the check, 0.48 m without. The control also
-  // leaves out the node gap in path (pose_graph.h), which closes this map
-  // without the check as well (0.23 m).
+  // leaves out three later changes, each of which closes this map without
+  // the check as well: the node gap in path (pose_graph.h; 0.23 m), PSM
+  // settling (psm.h; 0.21 m) and the graph's ungated run (pose_graph.h;
+  // 0.22 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
   unchecked.loop_max_seen_through = 1.0;
   unchecked.min_gap_path_m = 0;
+  unchecked.steps.psm.settle_steps = 0;
+  unchecked.compare_ungated = false;
   const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
   EXPECT_GT(checked.graph.matches_seen_through, 0);
   EXPECT_EQ(open.graph.matches_seen_through, 0);
@@ -449,14 +463,18 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // scan_odometry.h, now closes.)
   // Draw 39: the start's keyframe against node 268, the true match with 2
   // neighbour pairs and its rival 1 m along the corridor none; needing 3
-  // pairs left the loop open (4.1 m rms).
+  // pairs left the loop open (4.1 m rms; 7.0 m with PSM settling, psm.h,
+  // and the control leaves out the graph's ungated run, pose_graph.h, which
+  // closes it with 3 pairs too). The draw 1 control leaves out settling.
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
   refuse_ambiguous.steps.free_space_filter = false;
+  refuse_ambiguous.steps.psm.settle_steps = 0;
   PoseGraphOptions three_pairs;
   three_pairs.place_disambiguation_min_hits = 3;
   three_pairs.steps.free_space_filter = false;
+  three_pairs.compare_ungated = false;
   for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -465,8 +483,8 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_EQ(e.all.skipped, 0);
     EXPECT_LT(e.all.translational_error_mean, 0.07);
     EXPECT_LT(e.loops.translational_error_mean, 0.5);
-    // The map as a whole: 0.15-0.41 m rms on these draws (the script's
-    // inputs: docs/slam.md, "The map as a whole"), and 2.8-4.1 m with the
+    // The map as a whole: 0.14-0.22 m rms on these draws (the script's
+    // inputs: docs/slam.md, "The map as a whole"), and 2.8-7.0 m with the
     // first loop open (below).
     EXPECT_LT(e.absolute.rmse_m, 0.5);
     // The scans agree better at the graph's poses than at the corrected ones
@@ -523,10 +541,13 @@ TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   // of path the search allows). Through node 5 the two put nodes 268 and 300
   // at one place while 32 steps of chain between them say 28 m; the more
   // plausible (the smaller correction for its radius) is kept (pose_graph.h).
-  // Measured: 0.24 m rms against the corrected poses, 3.1 m without the check
-  // (three loops left 6-8 m open).
+  // Measured: 0.22 m rms against the corrected poses, 3.1 m without the check
+  // (three loops left 6-8 m open). The control also leaves out the graph's
+  // ungated run (pose_graph.h), with which it closes without the check too
+  // (0.22 m).
   PoseGraphOptions no_check;
   no_check.place_conflict_m = 0;
+  no_check.compare_ungated = false;
   const Prepared p = Prepare("aces", 13, 1.0, 0.03);
   const Errors checked = RunGraph(p), unchecked = RunGraph(p, no_check);
   EXPECT_GE(checked.graph.place_conflicts, 1);
@@ -540,27 +561,53 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // pass from metres along a corridor (ACES x2 of scripts/carmen_corrected_relations.py:
   // nodes 125-128 from 309-312, 7.35 m off). As edges from the start they held
   // the graph in a bend the true closures could not undo. Gated like the
-  // graph's own loop matches they do not enter (pose_graph.h). Measured: 0.43
-  // m rms on draw 3 of this generator at twice the noise against 3.2 m ungated
-  // (docs/slam.md has all ten draws, some worse gated; draw 6, 2.4 m ungated
-  // before the retry with fewer points of scan_odometry.h, bends no more).
-  // With the node gap in path (pose_graph.h) gated 0.26 m, ungated 3.1 m.
+  // graph's own loop matches they do not enter (pose_graph.h). Measured on
+  // this generator's draw 9 at twice the noise (PSM settling on, psm.h): two
+  // such observations, nodes 129 and 130 from 312 and 311, 4.8 m off; 0.24 m
+  // rms gated against 1.56 m ungated. (Before settling, draw 3: 0.26 m gated,
+  // 3.1 m ungated; with settling that draw's EKF has no such alias, and its
+  // gated run is the one that leaves loops open, see the next test.)
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
-  ungated.steps.free_space_filter = false;
-  const Prepared p = Prepare("aces", 3, 2.0);
+  const Prepared p = Prepare("aces", 9, 2.0);
   const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
-  EXPECT_LT(gated.absolute.rmse_m, 0.6);
-  EXPECT_GT(bent.absolute.rmse_m, 2.0);
+  EXPECT_LT(gated.absolute.rmse_m, 0.5);
+  EXPECT_GT(bent.absolute.rmse_m, 1.2);
+}
+
+TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
+  // The gate (previous test) also holds back true loop observations, and the
+  // graph's own searches do not always find those loops: ACES at twice the
+  // noise, draw 3, three loops 2-4 m open gated (1.60 m rms); ACES whose
+  // odometry turns 0.1 rad more per metre, draw 2, 2.28 m rms. The graph run
+  // ungated as well, the lower robust cost over both runs' edges kept
+  // (pose_graph.h, compare_ungated): 0.31 m and 0.17 m, the ungated run kept.
+  // Where the ungated run is the bent one (previous test) the cost keeps the
+  // gated run.
+  PoseGraphOptions gated_only;
+  gated_only.compare_ungated = false;
+  for (const auto& [seed, noise, turn_per_m] : {std::tuple(3, 2.0, 0.0), std::tuple(2, 1.0, 0.1)}) {
+    SCOPED_TRACE("noise seed " + std::to_string(seed));
+    const Prepared p = Prepare("aces", seed, noise, turn_per_m);
+    const Errors compared = RunGraph(p), open = RunGraph(p, gated_only);
+    EXPECT_EQ(compared.graph.graph_run_kept, "ungated");
+    EXPECT_EQ(open.graph.graph_runs, 1);
+    EXPECT_LT(compared.absolute.rmse_m, 0.5);
+    EXPECT_GT(open.absolute.rmse_m, 1.2);
+  }
 }
 
 TEST(SlamCorrectedLog, TheEkfRefusesObservationsWhoseScansSeeThroughEachOther) {
   // The EKF alone on ACES: an observation that puts one scan's points where
   // the other's beams passed (more than 15 % of them) is refused
   // (ekf_slam.h); an EKF cannot take a wrong update back. Measured, ATE
-  // against the corrected poses without / with: draw 1 0.68 / 0.40 m, draw 9
-  // 0.84 / 0.32 m, draw 11 1.76 / 0.52 m.
-  for (uint64_t seed : {1, 9, 11}) {
+  // against the corrected poses without / with, on draws 1-24 (PSM settling
+  // on, psm.h): 0.396 / 0.347 m on average, better on 10 draws by 0.06-0.27
+  // m, worse on two (draw 6 by 0.015 m, draw 11 by 0.12 m), the same on the
+  // rest; draw 5 0.60 / 0.33 m, draw 9 0.38 / 0.26 m, draw 22 0.55 / 0.33 m.
+  // (Before settling: draw 1 0.68 / 0.40 m, draw 9 0.84 / 0.32 m, draw 11
+  // 1.76 / 0.52 m.)
+  for (uint64_t seed : {5, 9, 22}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
     double rmse[2] = {0, 0};
@@ -665,15 +712,16 @@ TEST(SlamCorrectedLog, APsmMatchCyclingWithinMillimetresIsAccepted) {
   // noise draw: PSM started from the corrected poses' own step does not
   // converge in 40 iterations, but its last steps are millimetres (2.4 mm /
   // 1.4 mrad, 1.7 mm / 0.1 mrad), cycling around an answer 1-4 cm and 0.01
-  // rad from the corrected step. Settling (psm.h; off by default, on here
-  // as measured: 4 steps within 5 mm and 5 mrad) accepts such a match; it
-  // must not be a wrong step by the bound of the tests below.
+  // rad from the corrected step. Settling (psm.h: 4 steps within 5 mm and
+  // 5 mrad, set here as measured) accepts such a match; it must not be a
+  // wrong step by the bound of the tests below.
   const Prepared p = Prepare("aces", 1);
   const std::optional<EkfSlam> slam = RunEkf(p, /*ekf_alone=*/false);
   ASSERT_TRUE(slam);
   const auto& nodes = slam->nodes();
   ASSERT_GT(nodes.size(), 416u);
-  const PsmOptions strict = LaserLogSlamOptions(/*for_pose_graph=*/true).steps.psm;
+  PsmOptions strict = LaserLogSlamOptions(/*for_pose_graph=*/true).steps.psm;
+  strict.settle_steps = 0;
   PsmOptions settle = strict;
   settle.settle_steps = 4;
   settle.settle_translation_m = 0.005;
@@ -718,3 +766,4 @@ TEST(SlamCorrectedLog, FreeSpaceRematchMakesTheAcesStepsCloserToTheTruth) {
 
 }  // namespace
 }  // namespace omnimerge::nav
+

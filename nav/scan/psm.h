@@ -22,11 +22,9 @@
 // that even when started from the corrected poses themselves (last steps
 // 2.4 mm / 1.4 mrad and 1.7 mm / 0.1 mrad, within 4 cm and 0.01 rad of
 // them), and became odometry fallbacks with 0.1 rad of slack in the graph.
-// Off by default (`settle_steps` 0) for now: with 4 steps, 5 mm and 5 mrad
-// the ACES maps got better on average (docs/slam.md, "PSM settling"), but
-// six of the corrected-log tests' chosen draws and controls moved (controls
-// closed their maps without the change each test is about, two chosen draws
-// got worse), and they have not been chosen again yet.
+// Default 4 steps within 5 mm and 5 mrad (0 turns it off): ACES maps better
+// on average, the EKF alone too (docs/slam.md, "PSM settling" and the
+// section after it).
 //
 // Covariance. Read as: the least-squares covariance s^2 (J^T W J)^-1 of the
 // final fit, with the exact polar Jacobian of a range at fixed bearing on a
@@ -59,7 +57,7 @@ struct PsmOptions {
   double final_cutoff_m = 0.15;         // m, cut-off the annealing ends at
   double stop_translation_m = 0.001;    // m, step below which translation has converged
   double stop_rotation_rad = 0.001;     // rad, step below which orientation has converged
-  int settle_steps = 0;                 // last translation steps that must all stay below ... (0 = off)
+  int settle_steps = 4;                 // last translation steps that must all stay below ... (0 = off)
   double settle_translation_m = 0.005;  // m, ... this and ...
   double settle_rotation_rad = 0.005;   // rad, ... this for a match still cycling at max_iterations
   int joint_from_iteration = 5;         // translation steps from here on also refine rotation

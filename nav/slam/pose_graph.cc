@@ -285,6 +285,7 @@ struct GraphRun {
   PoseGraphResult res;
   std::vector<PoseGraphInput::Edge> loops;  // every loop edge added (place search, local rounds)
   int gated_left = 0;                       // loop observations left out
+  int gated_at_start = 0;                   // loop observations gated at the start
 };
 
 // One optimisation of the graph from its initial poses: the place search, the
@@ -330,6 +331,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   for (const auto& e : in.edges) {
     if (gate_loop_observations && LoopObservation(e, o) && ValidEdge(e, n)) {
       gated.push_back(e);
+      ++run.gated_at_start;
     } else if (!add(e)) {
       return InvalidArgument("pose graph: an input edge is invalid");
     }
@@ -594,11 +596,10 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   PoseGraphOptions o = options;
   o.min_node_gap = NodeGap(in, options);  // in the result (node_gap)
   OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, progress));
-  if (runs.size() > 1) {
-    // Some of the EKF's loops never came within reach of the graph's own
-    // (pose_graph.h): the graph again with every loop observation from the
-    // start; of the runs, the one with the lowest robust cost over the edges
-    // of them all is kept.
+  if (runs.size() > 1 || (o.compare_ungated && runs.front().gated_at_start > 0)) {
+    // The graph again with every loop observation of the EKF an edge from the
+    // start (pose_graph.h); of the runs, the one with the lowest robust cost
+    // over the edges of them all is kept.
     OM_ASSIGN_OR_RETURN(std::vector<GraphRun> ungated, RunGraph(in, o, false, [&](const std::string& line) {
                           if (progress) progress("ungated run: " + line);
                         }));

@@ -118,10 +118,18 @@
 // it puts the node, as the graph's own loop matches must. Those that never do
 // (`late_loop_observations`; the EKF closes some loops the graph's searches do
 // not reach, Intel): the run goes on with them added (least squares for one
-// solve, then Cauchy, then the outlier passes), and the graph is also run
-// with every loop observation an edge from the start. Of these two or three
-// results the one with the lowest robust cost (Cauchy on robust edges) over
-// the edges of them all (the input's and every loop edge any run added) is kept.
+// solve, then Cauchy, then the outlier passes). The graph is also run with
+// every loop observation an edge from the start: when some never entered,
+// and whenever there are loop observations at all (`compare_ungated`),
+// because the gate holds back true observations too and the graph's own
+// searches do not always find those loops (ACES at twice the noise, draws 3
+// and 6: 1.60 and 1.35 m rms gated, 0.31 and 0.42 m so; with 0.1 rad/m more
+// turn, draw 2: 2.28 -> 0.17 m). Of these two or three results the one with
+// the lowest robust cost (Cauchy on robust edges) over the edges of them all
+// (the input's and every loop edge any run added) is kept: on ACES draws 1-60
+// 0.204 -> 0.199 m, biased ACES (5 biases, 20 draws each) no map over 1 m
+// left of 3, Intel and the script's inputs within 2 mm; the graph's time up
+// to twice (FR079 1.65x in all). docs/slam.md, "The ungated run, compared on every log".
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
@@ -195,6 +203,7 @@ struct PoseGraphOptions {
   double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base
   bool gate_loop_observations = true;  // the EKF's loop observations enter like loop matches, see above
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
+  bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
                                        // too; the lowest robust cost wins (false: left out)
 
   Status Validate() const;
@@ -236,6 +245,7 @@ struct PoseGraphOptions {
     v("odometry_edge_sigma_per_m", odometry_edge_sigma_per_m, "m/m");
     v("gate_loop_observations", gate_loop_observations, "bool");
     v("late_loop_observations", late_loop_observations, "bool");
+    v("compare_ungated", compare_ungated, "bool");
   }
 };
 

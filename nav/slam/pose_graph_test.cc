@@ -169,11 +169,21 @@ TEST(PoseGraph, AnEkfLoopBeyondTheLoopRadiusIsStillClosed) {
   const double closed_tolerance = 4 * std::sqrt(1e-4) + 1e-3;  // m, 4 sigma of the loop edge
   EXPECT_LE(TranslationDistance(r->poses.back().pose, c.truth.back()), closed_tolerance)
       << "open chain ended " << open_end_error << " m off";
-  // Gated and never added late, the loop stays open.
-  PoseGraphOptions only_gated = o;
-  only_gated.late_loop_observations = false;
+  // Never added late, the loop is still closed by the ungated run, kept for
+  // its lower robust cost (compare_ungated).
+  PoseGraphOptions not_late = o;
+  not_late.late_loop_observations = false;
+  auto ungated = OptimizeGraph(c.input, not_late);
+  ASSERT_TRUE(ungated.ok()) << ungated.status().message();
+  EXPECT_EQ(ungated->graph_runs, 2);
+  EXPECT_EQ(ungated->graph_run_kept, "ungated");
+  EXPECT_LE(TranslationDistance(ungated->poses.back().pose, c.truth.back()), closed_tolerance);
+  // Gated, never added late and not run ungated, the loop stays open.
+  PoseGraphOptions only_gated = not_late;
+  only_gated.compare_ungated = false;
   auto open = OptimizeGraph(c.input, only_gated);
   ASSERT_TRUE(open.ok()) << open.status().message();
+  EXPECT_EQ(open->graph_runs, 1);
   EXPECT_EQ(open->loop_observations_left_out, 1);
   EXPECT_GT(TranslationDistance(open->poses.back().pose, c.truth.back()), radius);
 }
