@@ -140,12 +140,14 @@ struct Errors {
 // `sparse_steps` false: without the retry with fewer points (scan_odometry.h).
 // `free_space` false: without the free-space re-match of the steps, nor the
 // free-space refusal of observations. `settling` false: without PSM's
-// settling (psm.h), in the steps and the observations.
+// settling (psm.h), in the steps and the observations. `sparse_residual_m`:
+// the retry's residual bound (scan_odometry.h) when positive.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
-                              bool free_space = true, bool settling = true) {
+                              bool free_space = true, bool settling = true, double sparse_residual_m = 0) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
   if (!settling) o.psm.settle_steps = o.steps.psm.settle_steps = 0;
+  if (sparse_residual_m > 0) o.steps.sparse_max_residual_m = sparse_residual_m;
   if (!sparse_steps) o.steps.sparse_min_points = 0;
   o.steps.free_space_filter = o.steps.free_space_filter && free_space;
   if (!free_space) o.max_seen_through = 1.0;
@@ -162,12 +164,13 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
 // EKF, then the pose graph, on the prepared log; the relation errors. The
 // graph options' free_space_filter applies to the EKF too (its steps and
 // its refusal of observations whose scans see through each other), and so
-// does PSM settling off (steps.psm.settle_steps 0).
+// do PSM settling off (steps.psm.settle_steps 0) and the retry's residual
+// bound (steps.sparse_max_residual_m).
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
   const std::optional<EkfSlam> slam =
       RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter,
-             /*settling=*/graph_options.steps.psm.settle_steps > 0);
+             /*settling=*/graph_options.steps.psm.settle_steps > 0, graph_options.steps.sparse_max_residual_m);
   if (!slam) return e;
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
   EXPECT_TRUE(ekf.ok());
@@ -405,15 +408,17 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // closer; with it this draw's map is 0.20 m rms, without the odometry
   // edges 0.21 m (the chain 0.28 m short). It leaves out the node gap in
   // path too (pose_graph.h, min_gap_path_m): with it alone, 0.26 m without
-  // the odometry edges; and PSM settling (psm.h). With settling and the
-  // graph's ungated run (pose_graph.h) the map is 0.18 m rms, the control
-  // 0.51 m.
+  // the odometry edges; and PSM settling (psm.h), and the retry's residual
+  // bound of 0.05 m (scan_odometry.h; with it the control is 0.33 m). With
+  // them and the graph's ungated run (pose_graph.h) the map is 0.16 m rms,
+  // the control 0.51 m.
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
   no_odometry_edges.steps.free_space_filter = false;
   no_odometry_edges.min_gap_path_m = 0;
   no_odometry_edges.steps.psm.settle_steps = 0;
+  no_odometry_edges.steps.sparse_max_residual_m = 0.04;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -434,17 +439,19 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // ACES, this generator's draw 5: loop matches that put one scan's points
   // where the other's beams passed (more than 15 % of their points; the true
   // loop matches of draws 1-8 have 8.5 % at most, pose_graph.h) are refused.
-  // Measured: 0.21 m rms with the check, 0.48 m without. The control also
-  // leaves out three later changes, each of which closes this map without
-  // the check as well: the node gap in path (pose_graph.h; 0.23 m), PSM
-  // settling (psm.h; 0.21 m) and the graph's ungated run (pose_graph.h;
-  // 0.22 m).
+  // Measured: 0.21 m rms with the check, 0.48 m without (0.19 m with the
+  // later changes). The control also leaves out four later changes, each of
+  // which closes this map without the check as well: the node gap in path
+  // (pose_graph.h; 0.23 m), PSM settling (psm.h; 0.21 m), the graph's
+  // ungated run (pose_graph.h; 0.22 m) and the retry's residual bound of
+  // 0.05 m (scan_odometry.h; 0.21 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
   unchecked.loop_max_seen_through = 1.0;
   unchecked.min_gap_path_m = 0;
   unchecked.steps.psm.settle_steps = 0;
   unchecked.compare_ungated = false;
+  unchecked.steps.sparse_max_residual_m = 0.04;
   const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
   EXPECT_GT(checked.graph.matches_seen_through, 0);
   EXPECT_EQ(open.graph.matches_seen_through, 0);
@@ -465,7 +472,8 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // neighbour pairs and its rival 1 m along the corridor none; needing 3
   // pairs left the loop open (4.1 m rms; 7.0 m with PSM settling, psm.h,
   // and the control leaves out the graph's ungated run, pose_graph.h, which
-  // closes it with 3 pairs too). The draw 1 control leaves out settling.
+  // closes it with 3 pairs too, and so does the retry's residual bound of
+  // 0.05 m, scan_odometry.h). The draw 1 control leaves out settling.
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
@@ -475,6 +483,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   three_pairs.place_disambiguation_min_hits = 3;
   three_pairs.steps.free_space_filter = false;
   three_pairs.compare_ungated = false;
+  three_pairs.steps.sparse_max_residual_m = 0.04;
   for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -484,7 +493,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
     EXPECT_LT(e.all.translational_error_mean, 0.07);
     EXPECT_LT(e.loops.translational_error_mean, 0.5);
     // The map as a whole: 0.14-0.22 m rms on these draws (the script's
-    // inputs: docs/slam.md, "The map as a whole"), and 2.8-7.0 m with the
+    // inputs: docs/slam.md, "The map as a whole"), and 4.7-7.0 m with the
     // first loop open (below).
     EXPECT_LT(e.absolute.rmse_m, 0.5);
     // The scans agree better at the graph's poses than at the corrected ones
@@ -541,7 +550,7 @@ TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   // of path the search allows). Through node 5 the two put nodes 268 and 300
   // at one place while 32 steps of chain between them say 28 m; the more
   // plausible (the smaller correction for its radius) is kept (pose_graph.h).
-  // Measured: 0.22 m rms against the corrected poses, 3.1 m without the check
+  // Measured: 0.21 m rms against the corrected poses, 3.1 m without the check
   // (three loops left 6-8 m open). The control also leaves out the graph's
   // ungated run (pose_graph.h), with which it closes without the check too
   // (0.22 m).
@@ -563,12 +572,14 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
   // the graph in a bend the true closures could not undo. Gated like the
   // graph's own loop matches they do not enter (pose_graph.h). Measured on
   // this generator's draw 9 at twice the noise (PSM settling on, psm.h): two
-  // such observations, nodes 129 and 130 from 312 and 311, 4.8 m off; 0.24 m
-  // rms gated against 1.56 m ungated. (Before settling, draw 3: 0.26 m gated,
+  // such observations, nodes 129 and 130 from 312 and 311, 4.8 m off; 0.23 m
+  // rms gated against 1.56 m ungated (the control leaves out the retry's
+  // residual bound of 0.05 m, scan_odometry.h, with which it is 0.23 m). (Before settling, draw 3: 0.26 m gated,
   // 3.1 m ungated; with settling that draw's EKF has no such alias, and its
   // gated run is the one that leaves loops open, see the next test.)
   PoseGraphOptions ungated;
   ungated.gate_loop_observations = false;
+  ungated.steps.sparse_max_residual_m = 0.04;
   const Prepared p = Prepare("aces", 9, 2.0);
   const Errors gated = RunGraph(p), bent = RunGraph(p, ungated);
   EXPECT_LT(gated.absolute.rmse_m, 0.5);
@@ -577,23 +588,25 @@ TEST(SlamCorrectedLog, AnEkfAliasDoesNotBendTheAcesMapWithTwiceTheNoise) {
 
 TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
   // The gate (previous test) also holds back true loop observations, and the
-  // graph's own searches do not always find those loops: ACES at twice the
-  // noise, draw 3, three loops 2-4 m open gated (1.60 m rms); ACES whose
-  // odometry turns 0.1 rad more per metre, draw 2, 2.28 m rms. The graph run
-  // ungated as well, the lower robust cost over both runs' edges kept
-  // (pose_graph.h, compare_ungated): 0.31 m and 0.17 m, the ungated run kept.
+  // graph's own searches do not always find those loops. ACES whose odometry
+  // turns 0.1 rad more per metre: draw 17 0.99 m rms gated alone, draw 2
+  // 0.41 m. The graph run ungated as well, the lower robust cost over both
+  // runs' edges kept (pose_graph.h, compare_ungated): 0.19 and 0.16 m, the
+  // ungated run kept. (Before the retry's residual bound of 0.05 m,
+  // scan_odometry.h: ACES at twice the noise draw 3 1.60 -> 0.31 m, and the
+  // biased draw 2 2.28 -> 0.17 m; with the bound draw 3 closes gated.)
   // Where the ungated run is the bent one (previous test) the cost keeps the
   // gated run.
   PoseGraphOptions gated_only;
   gated_only.compare_ungated = false;
-  for (const auto& [seed, noise, turn_per_m] : {std::tuple(3, 2.0, 0.0), std::tuple(2, 1.0, 0.1)}) {
+  for (const uint64_t seed : {17, 2}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
-    const Prepared p = Prepare("aces", seed, noise, turn_per_m);
+    const Prepared p = Prepare("aces", seed, 1.0, 0.1);
     const Errors compared = RunGraph(p), open = RunGraph(p, gated_only);
     EXPECT_EQ(compared.graph.graph_run_kept, "ungated");
     EXPECT_EQ(open.graph.graph_runs, 1);
-    EXPECT_LT(compared.absolute.rmse_m, 0.5);
-    EXPECT_GT(open.absolute.rmse_m, 1.2);
+    EXPECT_LT(compared.absolute.rmse_m, 0.3);
+    EXPECT_GT(open.absolute.rmse_m, compared.absolute.rmse_m + 0.2);
   }
 }
 
@@ -602,12 +615,13 @@ TEST(SlamCorrectedLog, TheEkfRefusesObservationsWhoseScansSeeThroughEachOther) {
   // the other's beams passed (more than 15 % of them) is refused
   // (ekf_slam.h); an EKF cannot take a wrong update back. Measured, ATE
   // against the corrected poses without / with, on draws 1-24 (PSM settling
-  // on, psm.h): 0.396 / 0.347 m on average, better on 10 draws by 0.06-0.27
-  // m, worse on two (draw 6 by 0.015 m, draw 11 by 0.12 m), the same on the
-  // rest; draw 5 0.60 / 0.33 m, draw 9 0.38 / 0.26 m, draw 22 0.55 / 0.33 m.
-  // (Before settling: draw 1 0.68 / 0.40 m, draw 9 0.84 / 0.32 m, draw 11
-  // 1.76 / 0.52 m.)
-  for (uint64_t seed : {5, 9, 22}) {
+  // on, psm.h; the retry's residual bound 0.05 m, scan_odometry.h): 0.373 /
+  // 0.339 m on average, better on 11 draws by 0.006-0.21 m, worse on draw 11
+  // by 0.16 m, the same on the rest; draw 8 0.40 / 0.29 m, draw 21 0.74 /
+  // 0.57 m, draw 22 0.54 / 0.32 m. (Before the bound: draws 5, 9 and 22, 0.60
+  // / 0.33, 0.38 / 0.26 and 0.55 / 0.33 m; before settling: draw 1 0.68 /
+  // 0.40 m, draw 9 0.84 / 0.32 m, draw 11 1.76 / 0.52 m.)
+  for (uint64_t seed : {8, 21, 22}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
     double rmse[2] = {0, 0};

@@ -128,8 +128,11 @@
 // the lowest robust cost (Cauchy on robust edges) over the edges of them all
 // (the input's and every loop edge any run added) is kept: on ACES draws 1-60
 // 0.204 -> 0.199 m, biased ACES (5 biases, 20 draws each) no map over 1 m
-// left of 3, Intel and the script's inputs within 2 mm; the graph's time up
-// to twice (FR079 1.65x in all). docs/slam.md, "The ungated run, compared on every log".
+// left of 3, Intel and the script's inputs within 2 mm; with the steps'
+// sparse retry bound at 0.05 m (scan_odometry.h) ACES 0.197 -> 0.191 m, the
+// biased ACES draws' worst mean 0.251 -> 0.239 m. The graph's time up to
+// twice (FR079 1.65x in all). docs/slam.md, "The ungated run, compared on
+// every log".
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.

@@ -99,7 +99,7 @@
 // gate allows (refused, or refused near the odometry), the same starts run
 // again through PSM needing only `sparse_min_points` points and
 // `sparse_min_overlap` overlap; a match counts only inside the gate and with a
-// mean residual of `sparse_max_residual_m` at most (half of PSM's own bound:
+// mean residual of `sparse_max_residual_m` at most (below PSM's own bound:
 // on few points a poor fit is less likely the step). Reason: a metre-long
 // step down a corridor 1.3 m wide (the subsampled Intel log's last ten
 // metres) leaves the walls the previous scan saw beside it behind the laser's
@@ -111,8 +111,15 @@
 // went from 5 maps over 0.4 m rms (0.45-0.70) to none (0.08-0.11 m); ACES
 // stayed as it was (mean 0.273 -> 0.277 m, 1 -> 2 over 0.4 m). Without the
 // residual bound ACES had 6 over 0.4 m: its four such steps (doorways) fit
-// at 0.033-0.057 m and the graph settled elsewhere. Test:
-// LongStepsDownANarrowCorridorAreMatchedOnFewerPoints.
+// at 0.033-0.057 m and the graph settled elsewhere. The bound was 0.04 m
+// then; it is 0.05 m since the graph's ungated run (pose_graph.h): ACES steps
+// 154 -> 155 and 160 -> 161 (overlap 25 % and 21 %, within 1.5 cm of the
+// corrected step) fit at 0.043-0.045 m and were fallbacks on every draw.
+// Measured (docs/slam.md, "The sparse retry's residual bound"): ACES draws
+// 1-60 0.199 -> 0.191 m, all five biases better, the EKF alone on ACES
+// 0.394 -> 0.361 m, but ACES at twice the noise 0.603 -> 0.620 m (draw 18
+// 0.31 -> 0.81 m: the end junction open); Intel, FR079 and MIT within 3 mm.
+// Test: LongStepsDownANarrowCorridorAreMatchedOnFewerPoints.
 // When no guess gives an accepted match, or none the odometry allows while
 // PSM from the odometry ended near it (refused for overlap, say), the step
 // is the odometry increment, `matched` false, with the
@@ -184,7 +191,7 @@ struct ScanOdometryOptions {
   int sparse_min_points = 15;             // bins; a trusted step with no accepted match is tried again
                                           // with PSM needing only this many (0 = off) ...
   double sparse_min_overlap = 0.15;       // ... and this overlap, inside the odometry gate only, ...
-  double sparse_max_residual_m = 0.04;    // m, ... fitting to this mean residual at most
+  double sparse_max_residual_m = 0.05;    // m, ... fitting to this mean residual at most
   bool bridge_outliers = true;            // match across a scan that fits badly, see above
   double bridge_residual_m = 0.03;        // m, a step and the one before both fit worse: checked ...
   double bridge_ratio = 0.7;              // ... and bridged when the scan before fits this much better
