@@ -206,8 +206,8 @@ struct PoseGraphOptions {
   double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base
   bool gate_loop_observations = true;  // the EKF's loop observations enter like loop matches, see above
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
-  bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
                                        // too; the lowest robust cost wins (false: left out)
+  bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
 
   Status Validate() const;
   template <typename V>
