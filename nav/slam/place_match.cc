@@ -63,9 +63,13 @@ std::vector<ScanStep> PlaceRivals(const std::function<std::optional<ScanStep>(co
   return rivals;
 }
 
+double PlaceCorrectionRadius(double path_m, double base_radius_m, const PlaceSearchOptions& o) {
+  return base_radius_m + o.radius_per_m * path_m;
+}
+
 bool WithinPlaceCorrection(const Pose2& implied, const Pose2& estimate, double path_m, double base_radius_m,
                            const PlaceSearchOptions& o) {
-  return TranslationDistance(implied, estimate) <= base_radius_m + o.radius_per_m * path_m &&
+  return TranslationDistance(implied, estimate) <= PlaceCorrectionRadius(path_m, base_radius_m, o) &&
          RotationDistance(implied, estimate) <= std::min(o.max_rotation_rad, 0.2 + o.rotation_per_m * path_m);
 }
 

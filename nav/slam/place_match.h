@@ -79,6 +79,9 @@ std::optional<ScanPlaceMatch> MatchPlace(const ScanStepMatcher& matcher, const P
                                      double heading_rad, double ring_m, double min_overlap,
                                      const PlaceSearchOptions& options);
 
+// The translation a loop over `path_m` of travel may correct (see above): m.
+double PlaceCorrectionRadius(double path_m, double base_radius_m, const PlaceSearchOptions& options);
+
 // Whether `implied` (where a match puts the scan) is within the correction a
 // loop over `path_m` of travel may need from `estimate` (see above).
 bool WithinPlaceCorrection(const Pose2& implied, const Pose2& estimate, double path_m, double base_radius_m,

@@ -149,7 +149,7 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       if (ambiguous) continue;
       const Pose2 implied = pose(j) * m->X_PC;  // node i where the match puts it
       if (!WithinPlaceCorrection(implied, pose(i), path[i] - path[j], o.loop_radius_m, po)) continue;
-      const double allowed = o.loop_radius_m + po.radius_per_m * (path[i] - path[j]);
+      const double allowed = PlaceCorrectionRadius(path[i] - path[j], o.loop_radius_m, po);
       per_keyframe[q].push_back({j, i, m->X_PC, m->covariance, TranslationDistance(implied, pose(i)) / allowed});
     }
   });
