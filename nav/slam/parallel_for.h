@@ -12,10 +12,14 @@
 
 namespace omnimerge::nav {
 
+// The threads a `threads` option means: itself, or the hardware's when 0.
+inline int ThreadCount(int threads) {
+  return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
 template <typename F>
 void ParallelFor(int n, int threads, F&& f) {
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::min(threads, n);
+  threads = std::min(ThreadCount(threads), n);
   if (threads <= 1) {
     for (int k = 0; k < n; ++k) f(k);
     return;

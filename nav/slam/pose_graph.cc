@@ -10,10 +10,13 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <memory>
+#include <mutex>
 #include <numeric>
 #include <set>
 #include <string>
+#include <system_error>
 #include <tuple>
 
 namespace omnimerge::nav {
@@ -285,7 +288,6 @@ struct GraphRun {
   PoseGraphResult res;
   std::vector<PoseGraphInput::Edge> loops;  // every loop edge added (place search, local rounds)
   int gated_left = 0;                       // loop observations left out
-  int gated_at_start = 0;                   // loop observations gated at the start
 };
 
 // One optimisation of the graph from its initial poses: the place search, the
@@ -331,7 +333,6 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   for (const auto& e : in.edges) {
     if (gate_loop_observations && LoopObservation(e, o) && ValidEdge(e, n)) {
       gated.push_back(e);
-      ++run.gated_at_start;
     } else if (!add(e)) {
       return InvalidArgument("pose graph: an input edge is invalid");
     }
@@ -595,14 +596,52 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   }
   PoseGraphOptions o = options;
   o.min_node_gap = NodeGap(in, options);  // in the result (node_gap)
-  OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, progress));
-  if (runs.size() > 1 || (o.compare_ungated && runs.front().gated_at_start > 0)) {
+  // Whether the graph also runs ungated (compare_ungated) is known before
+  // the gated run: then, with more than one thread, the two run side by side
+  // (each its own problem; the same bytes as one after the other). Progress
+  // keeps the order of one after the other: the ungated run's lines are held
+  // until the gated run is done.
+  int loop_observations = 0;
+  for (const auto& e : in.edges) loop_observations += LoopObservation(e, o) && ValidEdge(e, n) ? 1 : 0;
+  const bool ungated_too = o.compare_ungated && o.gate_loop_observations && loop_observations > 0;
+  std::mutex progress_mutex;
+  bool gated_done = false;
+  std::vector<std::string> held;
+  const PoseGraphProgress gated_progress = [&](const std::string& line) {
+    const std::lock_guard lock(progress_mutex);
+    if (progress) progress(line);
+  };
+  const PoseGraphProgress ungated_progress = [&](const std::string& line) {
+    const std::lock_guard lock(progress_mutex);
+    if (!gated_done) {
+      held.push_back(line);
+    } else if (progress) {
+      progress("ungated run: " + line);
+    }
+  };
+  const auto run_ungated = [&] { return RunGraph(in, o, false, ungated_progress); };
+  std::future<Result<std::vector<GraphRun>>> ungated_alongside;  // waited for on every return
+  if (ungated_too && ThreadCount(o.threads) > 1) {
+    try {
+      ungated_alongside = std::async(std::launch::async, run_ungated);
+    } catch (const std::system_error&) {
+      // No thread to be had: it runs after the gated one.
+    }
+  }
+  OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, gated_progress));
+  {
+    const std::lock_guard lock(progress_mutex);
+    gated_done = true;
+    for (const std::string& line : held) {
+      if (progress) progress("ungated run: " + line);
+    }
+  }
+  if (runs.size() > 1 || ungated_too) {
     // The graph again with every loop observation of the EKF an edge from the
     // start (pose_graph.h); of the runs, the one with the lowest robust cost
     // over the edges of them all is kept.
-    OM_ASSIGN_OR_RETURN(std::vector<GraphRun> ungated, RunGraph(in, o, false, [&](const std::string& line) {
-                          if (progress) progress("ungated run: " + line);
-                        }));
+    OM_ASSIGN_OR_RETURN(std::vector<GraphRun> ungated,
+                        ungated_alongside.valid() ? ungated_alongside.get() : run_ungated());
     runs.push_back(std::move(ungated.front()));
   }
   size_t kept = 0;

@@ -130,9 +130,15 @@
 // 0.204 -> 0.199 m, biased ACES (5 biases, 20 draws each) no map over 1 m
 // left of 3, Intel and the script's inputs within 2 mm; with the steps'
 // sparse retry bound at 0.05 m (scan_odometry.h) ACES 0.197 -> 0.191 m, the
-// biased ACES draws' worst mean 0.251 -> 0.239 m. The graph's time up to
-// twice (FR079 1.65x in all). docs/slam.md, "The ungated run, compared on
-// every log".
+// biased ACES draws' worst mean 0.251 -> 0.239 m. docs/slam.md, "The
+// ungated run, compared on every log". Whether it runs ungated too is known
+// before the gated run starts, so with more than one thread (`threads`) the
+// two go side by side, each its own problem: the same bytes as one after the
+// other, and the progress lines in that order (the ungated run's are held
+// until the gated one is done). On 2 cores, where the loop searches' matches
+// already fill both, FR079 takes 1.4x the wall time of one run instead of
+// 1.6x; where the solves dominate (the 4050-scan log) 47 -> 34 s
+// (docs/BENCHMARKS.md, "Side by side").
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
@@ -199,8 +205,9 @@ struct PoseGraphOptions {
   double huber_sigma = 0;             // sigmas, where sequential (and plain observation) losses turn linear
                                       // (0 = plain least squares)
   int max_iterations = 100;           // Ceres iterations per round
-  int threads = 0;                    // threads for the loop and place searches' PSM matches (0 = all
-                                      // the hardware has); the result does not depend on it
+  int threads = 0;                    // threads for the loop and place searches' PSM matches, and over 1
+                                      // the gated and ungated runs side by side (0 = all the hardware
+                                      // has); the result does not depend on it
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
   double odometry_edge_sigma_m = 0.05;      // m per axis, base of the odometry-translation edges (0 = none)
   double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "nav/scan/testing/polygon_room.h"
 
@@ -282,24 +285,40 @@ TEST(PoseGraph, PlaceSearchClosesALoopBeyondTheLocalSearchRadius) {
   EXPECT_LT(worst, 0.25) << "open chain was " << open_error << " m off";
 }
 
-// The loop and place searches match in parallel and merge in order: the
-// same bytes with one thread and with four.
+// The loop and place searches match in parallel and merge in order, and with
+// an EKF loop observation the gated and the ungated runs go side by side: the
+// same bytes with one thread (one run after the other) and with four.
 TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
-  const RingRun r = MakeRing(3);
+  RingRun r = MakeRing(3);
+  // The second lap's first node (0.2 m inside the first lap) observed from
+  // the start, as the EKF would: a loop observation, so the graph runs twice.
+  const int back = 4 * 36;
+  r.input.edges.push_back({0, back, r.truth[0].Between(r.truth[back]),
+                           Eigen::Vector3d(1e-4, 1e-4, 1e-5).asDiagonal().toDenseMatrix(), true, true});
   PoseGraphOptions one, four;
   one.threads = 1;
   four.threads = 4;
   // Four threads, with a progress listener: neither changes a byte. The
-  // listener hears every stage in order.
+  // listener hears every stage in order, the gated run's before the ungated
+  // run's, though both ran at once.
   std::vector<std::string> lines;
   auto a = OptimizeGraph(r.input, one);
   auto b = OptimizeGraph(r.input, four, [&](const std::string& line) { lines.push_back(line); });
   ASSERT_TRUE(a.ok() && b.ok());
-  ASSERT_GE(lines.size(), 3u);
+  EXPECT_EQ(a->graph_runs, 2);
+  ASSERT_GE(lines.size(), 7u);
   EXPECT_EQ(lines[0].rfind("initial solve: ", 0), 0u) << lines[0];
   EXPECT_EQ(lines[1].rfind("place search: ", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2].rfind("loop round 1: ", 0), 0u) << lines[2];
+  const auto first_ungated = std::find_if(lines.begin(), lines.end(), [](const std::string& l) {
+    return l.rfind("ungated run: ", 0) == 0;
+  });
+  ASSERT_NE(first_ungated, lines.end());
+  EXPECT_EQ(first_ungated->rfind("ungated run: initial solve: ", 0), 0u) << *first_ungated;
+  for (auto l = first_ungated; l + 1 != lines.end(); ++l) EXPECT_EQ(l->rfind("ungated run: ", 0), 0u) << *l;
+  EXPECT_EQ(lines.back().rfind("robust cost over ", 0), 0u) << lines.back();
   ASSERT_GE(a->place_loops + a->loop_edges, 2) << "the run must have searched and found loops";
+  EXPECT_EQ(a->graph_run_kept, b->graph_run_kept);
   EXPECT_EQ(a->loop_edges, b->loop_edges);
   EXPECT_EQ(a->place_loops, b->place_loops);
   EXPECT_EQ(a->grid_matches, b->grid_matches);
