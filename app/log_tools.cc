@@ -42,6 +42,10 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
     spdlog::info("{}: read the {} lines; {} laser lines of other kinds repeat the same scans and "
                  "were not read", carmen_path, carmen.laser_message, carmen.duplicate_scans_ignored);
   }
+  if (carmen.nonfinite_ranges > 0) {
+    spdlog::warn("{}: {} range readings were 'nan' or 'inf' (the first at {}): read as no return",
+                 carmen_path, carmen.nonfinite_ranges, carmen.first_nonfinite_range);
+  }
   if (carmen.rear_scans_ignored > 0) {
     spdlog::warn("{}: {} RLASER lines (a rear laser) were not read: the front laser only "
                  "(robot/carmen_log.h says why)", carmen_path, carmen.rear_scans_ignored);

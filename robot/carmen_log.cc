@@ -36,6 +36,23 @@ class Tokens {
     }
     return v;
   }
+  // Parses token i as a range reading: a number, where "nan" or "inf" (a
+  // driver's no-return or a corrupt reading) is read as no return and
+  // counted, so one bad beam does not cost the scan.
+  float Range(size_t i, double range_min, double range_max) {
+    if (i < tokens_.size()) {
+      const std::string& s = tokens_[i];
+      char* end = nullptr;
+      const double v = std::strtod(s.c_str(), &end);
+      if (end != s.c_str() && *end == '\0' && !std::isfinite(v)) {
+        ++nonfinite_ranges_;
+        return LaserScan::kNoReturn;
+      }
+    }
+    const double r = Num(i);
+    return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
+  }
+  int nonfinite_ranges() const { return nonfinite_ranges_; }
   int Count(size_t i, int max) {
     const double v = Num(i);
     if (ok() && (v < 0 || v > max || v != std::floor(v))) {
@@ -53,16 +70,13 @@ class Tokens {
  private:
   std::vector<std::string> tokens_;
   std::optional<std::string> error_;
+  int nonfinite_ranges_ = 0;
 };
 
 struct Parsed {
   std::optional<LaserScan> scan;
   std::optional<std::pair<Time, Pose2>> odom;  // stamp, X_OB
 };
-
-float ToRange(double r, double range_min, double range_max) {
-  return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
-}
 
 // The laser pose in FLASER and ROBOTLASER1 lines is the robot pose composed
 // with the laser's mounting offset (CARMEN's robot module). An offset larger
@@ -101,7 +115,7 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params,
   s.range_min = static_cast<float>(o.range_min_m);
   s.range_max = static_cast<float>(o.flaser_range_max_m);
   for (int i = 0; i < n; ++i) {
-    s.ranges.push_back(ToRange(t.Num(2 + i), o.range_min_m, o.flaser_range_max_m));
+    s.ranges.push_back(t.Range(2 + i, o.range_min_m, o.flaser_range_max_m));
   }
   const size_t k = 2 + n;
   const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
@@ -137,7 +151,7 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* ou
   s.angle_increment = static_cast<float>(res);
   s.range_min = static_cast<float>(o.range_min_m);
   s.range_max = static_cast<float>(max_range);
-  for (int i = 0; i < n; ++i) s.ranges.push_back(ToRange(t.Num(9 + i), o.range_min_m, max_range));
+  for (int i = 0; i < n; ++i) s.ranges.push_back(t.Range(9 + i, o.range_min_m, max_range));
   size_t k = tail;
   if (robot) {
     const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
@@ -169,6 +183,8 @@ struct Stamped {
   LogRecord record;
   int kind_order;  // odometry before a scan with the same stamp
   int laser_kind;  // LaserKind of a scan; -1 for odometry
+  int nonfinite_ranges = 0;  // of a scan: readings "nan" or "inf" (no return)
+  int64_t line = 0;          // of a scan: its line number
 };
 
 }  // namespace
@@ -249,7 +265,9 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       o.X_OB = p.odom->second;
       items.push_back({{"", o}, 0, -1});
     }
-    if (p.scan) items.push_back({{options.laser_id, std::move(*p.scan)}, 1, laser_kind});
+    if (p.scan) {
+      items.push_back({{options.laser_id, std::move(*p.scan)}, 1, laser_kind, t.nonfinite_ranges(), log.lines});
+    }
   }
   if (in.bad()) return IoError("read error in CARMEN log '" + path + "'");
   // One kind of laser line only: the others repeat the same scans.
@@ -263,6 +281,10 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
   std::erase_if(items, [&](const Stamped& s) {
     const bool other = s.laser_kind >= 0 && s.laser_kind != chosen;
     log.duplicate_scans_ignored += other;
+    if (!other && s.nonfinite_ranges > 0) {
+      if (log.nonfinite_ranges == 0) log.first_nonfinite_range = path + ":" + std::to_string(s.line);
+      log.nonfinite_ranges += s.nonfinite_ranges;
+    }
     return other;
   });
   std::stable_sort(items.begin(), items.end(), [](const Stamped& a, const Stamped& b) {

@@ -30,7 +30,9 @@
 // CARMEN logs hold integrated poses, not wheel distances: left/right wheel
 // distances are reconstructed from consecutive poses with `wheel_base_m`
 // (exact for a differential drive moving on an arc between the two poses).
-// A line that cannot be parsed is skipped and reported with its number.
+// A line that cannot be parsed is skipped and reported with its number. A
+// range reading "nan" or "inf" is no such line: that beam is read as no
+// return, and the readings are counted (the rest of the scan is good data).
 #pragma once
 
 #include <string>
@@ -80,6 +82,8 @@ struct CarmenLog {
   std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
   int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
   int64_t rear_scans_ignored = 0;       // RLASER lines (not read, see above)
+  int64_t nonfinite_ranges = 0;         // "nan" / "inf" range readings, read as no return
+  std::string first_nonfinite_range;    // "path:line" of the first of them
 };
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});
