@@ -122,6 +122,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   OM_ASSIGN_OR_RETURN(std::unique_ptr<Robot> robot, OpenRecordedRun(a.log));
   const auto t0 = std::chrono::steady_clock::now();
   OM_RETURN_IF_ERROR(ReplayAll(*robot, *run.slam));
+  run.slam->EndOfInput();
   const double ekf_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (run.slam->nodes().empty()) return InvalidArgument(a.log + ": no usable laser scans");
   const auto& nodes = run.slam->nodes();

@@ -902,24 +902,32 @@ void EkfSlam::AddScan(std::string_view id, const LaserScan& scan) {
   // is replayed in order once decided.
   if (mode_ == 0) {
     if (seen_lasers_.size() == 2 || ls.size() == 1) {
-      mode_ = static_cast<int>(ls.size() == 1 ? 1 : 2);
+      Decide(ls.size() == 1 ? 1 : 2);
     } else if (++scans_before_mode_ >= 4) {
-      mode_ = 1;
+      Decide(1);
     } else {
       undecided_.emplace_back(std::pair{std::string(id), scan});
       return;
     }
-    std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> queued;
-    queued.swap(undecided_);
-    for (const auto& q : queued) {
-      if (const auto* sc = std::get_if<0>(&q)) {
-        AddScanDecided(sc->first, sc->second);
-      } else {
-        AddOdometryNow(std::get<1>(q));
-      }
-    }
   }
   AddScanDecided(id, scan);
+}
+
+void EkfSlam::Decide(int mode) {
+  mode_ = mode;
+  std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> queued;
+  queued.swap(undecided_);
+  for (const auto& q : queued) {
+    if (const auto* sc = std::get_if<0>(&q)) {
+      AddScanDecided(sc->first, sc->second);
+    } else {
+      AddOdometryNow(std::get<1>(q));
+    }
+  }
+}
+
+void EkfSlam::EndOfInput() {
+  if (mode_ == 0 && !undecided_.empty()) Decide(1);
 }
 
 void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {

@@ -331,6 +331,10 @@ class EkfSlam : public SensorSink {
   void AddScan(std::string_view sensor_id, const LaserScan& scan) override;
   void AddImage(std::string_view, const OmniImage&) override {}
   void AddOdometry(const Odometry& odometry) override;
+  // The input has ended: scans still held while it was undecided whether
+  // there are one or two lasers (fewer than 4 scans of one) are processed as
+  // a single laser's, and so are later ones.
+  void EndOfInput();
 
   // Prediction with wheel distances (m); exposed for tests and simulation.
   void Predict(double left_m, double right_m);
@@ -478,6 +482,7 @@ class EkfSlam : public SensorSink {
   // While undecided: the scans and the odometry that came after the first
   // scan, in arrival order, replayed once the mode is known (none is lost).
   std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> undecided_;
+  void Decide(int mode);  // sets mode_ and replays undecided_
   void AddScanDecided(std::string_view sensor_id, const LaserScan& scan);
   void AddOdometryNow(const Odometry& odometry);
 };

@@ -109,6 +109,30 @@ TEST(EkfSlam, ScansWhileDecidingSingleOrCombinedAreNotLost) {
   }
 }
 
+// A recording that ends before the filter could tell (three scans of one
+// laser, two configured): the held scans are processed at the end of input.
+TEST(EkfSlam, AnInputShorterThanTheLaserDecisionIsProcessedAtItsEnd) {
+  auto slam = EkfSlam::Create(TestOptions(true));
+  ASSERT_TRUE(slam.ok());
+  std::mt19937 rng(3);
+  for (int k = 0; k < 3; ++k) {
+    Odometry o;
+    o.stamp = Time::FromNanoseconds(100'000'000LL * (k + 1));
+    o.left_m = o.right_m = k > 0 ? 0.05 : 0.0;
+    o.X_OB = Pose2{0.05 * k, 0, 0};
+    slam->AddOdometry(o);
+    LaserScan f = testing::CastScan(LoopRoom(), Pose2{-2.2 + 0.05 * k, -1.7, 0}, testing::UrgFront(), rng);
+    f.stamp = o.stamp;
+    slam->AddScan("laser_front", f);
+  }
+  EXPECT_EQ(slam->nodes().size(), 0u);  // still deciding
+  slam->EndOfInput();
+  ASSERT_EQ(slam->nodes().size(), 3u);
+  EXPECT_LT(TranslationDistance(slam->nodes()[2].X_MB, Pose2{0.1, 0, 0}), 0.02);
+  slam->EndOfInput();  // nothing held: no change
+  EXPECT_EQ(slam->nodes().size(), 3u);
+}
+
 void CheckLoop(bool combined) {
   auto slam = EkfSlam::Create(TestOptions(combined));
   ASSERT_TRUE(slam.ok());
