@@ -37,7 +37,8 @@ TEST(Cli, VersionAndHelp) {
 
 TEST(Cli, ErrorsAreOneLineAndNonZero) {
   for (const char* bad : {"", "no-such-command", "log info /nonexistent.omlog",
-                          "demo --log /nonexistent.clf", "robot show --config /dev/null/x"}) {
+                          "demo --log /nonexistent.clf", "robot show --config /dev/null/x",
+                          "slam --log /nonexistent.clf --out /tmp/x --max-range nan"}) {
     Outcome r = Exec(bad);
     EXPECT_NE(r.code, 0) << bad;
     EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "'" << bad << "' printed:\n" << r.out;

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -115,6 +116,10 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   // Recorded runs (CARMEN logs above all) have odometry that can be stale or
   // jump: the scan-matched step is the prediction (docs/slam.md).
   nav::EkfSlamOptions o = nav::LaserLogSlamOptions(/*for_pose_graph=*/a.backend != "ekf");
+  if (!(a.max_range_m > o.prep.min_range_m) || !std::isfinite(a.max_range_m)) {
+    return InvalidArgument(fmt::format("--max-range must be a finite range in m above the scans' minimum ({} m), "
+                                       "got {}", o.prep.min_range_m, a.max_range_m));
+  }
   o.prep.max_range_m = a.max_range_m;
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
   SlamRun run;
