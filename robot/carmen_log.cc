@@ -23,33 +23,17 @@ class Tokens {
   size_t size() const { return tokens_.size(); }
   const std::string& operator[](size_t i) const { return tokens_[i]; }
   // Parses token i as a finite double; records the first failure.
-  double Num(size_t i) {
-    if (i >= tokens_.size()) {
-      Fail("line ends after " + std::to_string(tokens_.size()) + " fields");
-      return 0;
-    }
-    const std::string& s = tokens_[i];
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str(), &end);
-    if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
-      Fail("field " + std::to_string(i + 1) + " '" + s + "' is not a finite number");
-    }
-    return v;
-  }
+  double Num(size_t i) { return Finite(i, Parse(i)); }
   // Parses token i as a range reading: a number, where "nan" or "inf" (a
   // driver's no-return or a corrupt reading) is read as no return and
   // counted, so one bad beam does not cost the scan.
   float Range(size_t i, double range_min, double range_max) {
-    if (i < tokens_.size()) {
-      const std::string& s = tokens_[i];
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (end != s.c_str() && *end == '\0' && !std::isfinite(v)) {
-        ++nonfinite_ranges_;
-        return LaserScan::kNoReturn;
-      }
+    const std::optional<double> v = Parse(i);
+    if (v && !std::isfinite(*v)) {
+      ++nonfinite_ranges_;
+      return LaserScan::kNoReturn;
     }
-    const double r = Num(i);
+    const double r = Finite(i, v);
     return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
   }
   int nonfinite_ranges() const { return nonfinite_ranges_; }
@@ -68,6 +52,26 @@ class Tokens {
   const std::string& error() const { return *error_; }
 
  private:
+  // Token i as a number (finite or not); nullopt when missing or no number.
+  std::optional<double> Parse(size_t i) const {
+    if (i >= tokens_.size()) return std::nullopt;
+    const std::string& s = tokens_[i];
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0') return std::nullopt;
+    return v;
+  }
+  // Parse(i)'s value, the first failure recorded when it is not finite.
+  double Finite(size_t i, const std::optional<double>& v) {
+    if (i >= tokens_.size()) {
+      Fail("line ends after " + std::to_string(tokens_.size()) + " fields");
+    } else if (!v || !std::isfinite(*v)) {
+      Fail("field " + std::to_string(i + 1) + " '" + tokens_[i] + "' is not a finite number");
+    } else {
+      return *v;
+    }
+    return 0;
+  }
   std::vector<std::string> tokens_;
   std::optional<std::string> error_;
   int nonfinite_ranges_ = 0;
