@@ -58,27 +58,16 @@ TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
 TEST(CarmenLog, NonFiniteRangesAreNoReturnsAndTheScanIsKept) {
   // A "nan" or "inf" range costs its beam, not the scan; a non-finite pose
   // still costs the line (there is no pose to guess).
-  const std::string path = Write("omnimerge_carmen_nan_test.clf",
+  const std::string flaser =
       "FLASER 3 1.0 2.0 3.0 0 0 0 0 0 0 10.0 host 10.0\n"
       "FLASER 3 nan 2.0 -inf 0.1 0 0 0.1 0 0 10.5 host 10.5\n"
-      "FLASER 3 1.0 inf 3.0 nan 0 0 0.2 0 0 11.0 host 11.0\n"
-      "ROBOTLASER1 0 -1.5708 3.1416 1.5708 30 0.01 0 3 1.0 NaN 3.0 0 0.3 0 0 0.3 0 0 0 0 0 0 0 11.5 host 11.5\n");
+      "FLASER 3 1.0 inf 3.0 nan 0 0 0.2 0 0 11.0 host 11.0\n";
+  const std::string path = Write("omnimerge_carmen_nan_test.clf", flaser);
   auto log = ReadCarmenLog(path);
   ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->scans, 2);
   ASSERT_EQ(log->problems.size(), 1u);
   EXPECT_NE(log->problems[0].find(":3: FLASER: field 6 'nan'"), std::string::npos) << log->problems[0];
-  // The ROBOTLASER1 line is preferred over the FLASER lines (one laser, see
-  // carmen_log.h): read both kinds on their own.
-  EXPECT_EQ(log->laser_message, "ROBOTLASER1");
-  EXPECT_EQ(log->nonfinite_ranges, 1);
-  EXPECT_EQ(log->first_nonfinite_range, path + ":4");
-  std::ofstream(path) << "FLASER 3 1.0 2.0 3.0 0 0 0 0 0 0 10.0 host 10.0\n"
-                         "FLASER 3 nan 2.0 -inf 0.1 0 0 0.1 0 0 10.5 host 10.5\n"
-                         "FLASER 3 1.0 inf 3.0 nan 0 0 0.2 0 0 11.0 host 11.0\n";
-  log = ReadCarmenLog(path);
-  ASSERT_TRUE(log.ok()) << log.status().message();
-  EXPECT_EQ(log->scans, 2);
-  EXPECT_EQ(log->problems.size(), 1u);
   EXPECT_EQ(log->nonfinite_ranges, 2);
   EXPECT_EQ(log->first_nonfinite_range, path + ":2");
   std::vector<LaserScan> scans;
@@ -89,6 +78,16 @@ TEST(CarmenLog, NonFiniteRangesAreNoReturnsAndTheScanIsKept) {
   EXPECT_TRUE(std::isinf(scans[1].ranges[0]));
   EXPECT_FLOAT_EQ(scans[1].ranges[1], 2.0f);
   EXPECT_TRUE(std::isinf(scans[1].ranges[2]));
+  // With a ROBOTLASER1 line the FLASER lines are not read (one laser,
+  // carmen_log.h): only the read line's readings count.
+  Write("omnimerge_carmen_nan_test.clf",
+        flaser + "ROBOTLASER1 0 -1.5708 3.1416 1.5708 30 0.01 0 3 1.0 NaN 3.0 0 0.3 0 0 0.3 0 0 0 0 0 0 0 11.5 "
+                 "host 11.5\n");
+  log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->laser_message, "ROBOTLASER1");
+  EXPECT_EQ(log->nonfinite_ranges, 1);
+  EXPECT_EQ(log->first_nonfinite_range, path + ":4");
 }
 
 TEST(CarmenLog, FlaserGeometryFollowsCarmensBeamCountTable) {
