@@ -411,7 +411,8 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // the odometry edges; and PSM settling (psm.h), and the retry's residual
   // bound of 0.05 m (scan_odometry.h; with it the control is 0.33 m). With
   // them and the graph's ungated run (pose_graph.h) the map is 0.16 m rms,
-  // the control 0.51 m.
+  // the control 0.51 m; with the place-reach run too (pose_graph.h) the
+  // control is 0.26 m, the chain 0.53 m short.
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
@@ -419,6 +420,7 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   no_odometry_edges.min_gap_path_m = 0;
   no_odometry_edges.steps.psm.settle_steps = 0;
   no_odometry_edges.steps.sparse_max_residual_m = 0.04;
+  no_odometry_edges.place_reach_m = 0;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -440,11 +442,11 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // where the other's beams passed (more than 15 % of their points; the true
   // loop matches of draws 1-8 have 8.5 % at most, pose_graph.h) are refused.
   // Measured: 0.21 m rms with the check, 0.48 m without (0.19 m with the
-  // later changes). The control also leaves out four later changes, each of
+  // later changes). The control also leaves out five later changes, each of
   // which closes this map without the check as well: the node gap in path
   // (pose_graph.h; 0.23 m), PSM settling (psm.h; 0.21 m), the graph's
-  // ungated run (pose_graph.h; 0.22 m) and the retry's residual bound of
-  // 0.05 m (scan_odometry.h; 0.21 m).
+  // ungated run (pose_graph.h; 0.22 m), the retry's residual bound of 0.05 m
+  // (scan_odometry.h; 0.21 m) and the place-reach run (pose_graph.h; 0.22 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
   unchecked.loop_max_seen_through = 1.0;
@@ -452,6 +454,7 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   unchecked.steps.psm.settle_steps = 0;
   unchecked.compare_ungated = false;
   unchecked.steps.sparse_max_residual_m = 0.04;
+  unchecked.place_reach_m = 0;
   const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
   EXPECT_GT(checked.graph.matches_seen_through, 0);
   EXPECT_EQ(open.graph.matches_seen_through, 0);
@@ -472,8 +475,9 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // neighbour pairs and its rival 1 m along the corridor none; needing 3
   // pairs left the loop open (4.1 m rms; 7.0 m with PSM settling, psm.h,
   // and the control leaves out the graph's ungated run, pose_graph.h, which
-  // closes it with 3 pairs too, and so does the retry's residual bound of
-  // 0.05 m, scan_odometry.h). The draw 1 control leaves out settling.
+  // closes it with 3 pairs too, and so do the retry's residual bound of
+  // 0.05 m, scan_odometry.h, and the place-reach run, pose_graph.h: 0.24 m).
+  // The draw 1 control leaves out settling.
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
   refuse_ambiguous.gate_loop_observations = false;
@@ -484,6 +488,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   three_pairs.steps.free_space_filter = false;
   three_pairs.compare_ungated = false;
   three_pairs.steps.sparse_max_residual_m = 0.04;
+  three_pairs.place_reach_m = 0;
   for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -552,11 +557,12 @@ TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   // plausible (the smaller correction for its radius) is kept (pose_graph.h).
   // Measured: 0.21 m rms against the corrected poses, 3.1 m without the check
   // (three loops left 6-8 m open). The control also leaves out the graph's
-  // ungated run (pose_graph.h), with which it closes without the check too
-  // (0.22 m).
+  // ungated and place-reach runs (pose_graph.h), with either of which it
+  // closes without the check too (0.22 and 0.20 m).
   PoseGraphOptions no_check;
   no_check.place_conflict_m = 0;
   no_check.compare_ungated = false;
+  no_check.place_reach_m = 0;
   const Prepared p = Prepare("aces", 13, 1.0, 0.03);
   const Errors checked = RunGraph(p), unchecked = RunGraph(p, no_check);
   EXPECT_GE(checked.graph.place_conflicts, 1);
@@ -599,6 +605,7 @@ TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
   // gated run.
   PoseGraphOptions gated_only;
   gated_only.compare_ungated = false;
+  gated_only.place_reach_m = 0;
   for (const uint64_t seed : {17, 2}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed, 1.0, 0.1);
@@ -608,6 +615,32 @@ TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
     EXPECT_LT(compared.absolute.rmse_m, 0.3);
     EXPECT_GT(open.absolute.rmse_m, compared.absolute.rmse_m + 0.2);
   }
+}
+
+TEST(SlamCorrectedLog, ThePlaceReachRunClosesALoopWhoseCandidatesWereAliasesOutOfReach) {
+  // ACES at twice the noise, draw 2: the start (nodes 0-30, 2.4 m off) is
+  // never matched with its revisit, because each of its keyframes' three
+  // most similar older ones lie farther away than any correction the place
+  // search allows. The ungated run with the candidates within reach first
+  // (pose_graph.h, place_reach_m) closes it, and its robust cost is the
+  // lowest: 0.17 m rms against 0.76 m. On draw 3 the same run takes an alias
+  // (4.97 m), and the cost keeps the gated run (0.25 m).
+  PoseGraphOptions without;
+  without.place_reach_m = 0;
+  {
+    const Prepared p = Prepare("aces", 2, 2.0);
+    const Errors reach = RunGraph(p), open = RunGraph(p, without);
+    EXPECT_EQ(reach.graph.graph_run_kept, "ungated, place candidates in reach");
+    EXPECT_EQ(reach.graph.graph_runs, 3);
+    EXPECT_EQ(open.graph.graph_runs, 2);
+    EXPECT_LT(reach.absolute.rmse_m, 0.3);
+    EXPECT_GT(open.absolute.rmse_m, reach.absolute.rmse_m + 0.3);
+  }
+  const Prepared p = Prepare("aces", 3, 2.0);
+  const Errors kept = RunGraph(p);
+  EXPECT_EQ(kept.graph.graph_runs, 3);
+  EXPECT_EQ(kept.graph.graph_run_kept, "gated");
+  EXPECT_LT(kept.absolute.rmse_m, 0.4);
 }
 
 TEST(SlamCorrectedLog, TheEkfRefusesObservationsWhoseScansSeeThroughEachOther) {

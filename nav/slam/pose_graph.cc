@@ -73,7 +73,7 @@ bool SqrtInfo(const Eigen::Matrix3d& cov, Eigen::Matrix3d* L) {
 template <typename PoseOf>
 std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std::vector<double>& path,
                                              const PoseOf& pose, const ScanStepMatcher& matcher,
-                                             const PoseGraphOptions& o, PoseGraphResult* res) {
+                                             const PoseGraphOptions& o, bool reach_first, PoseGraphResult* res) {
   const int n = static_cast<int>(in.initial.size());
   std::vector<int> kf;
   std::vector<ScanSignature> sig;
@@ -104,14 +104,18 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   const PlaceSearchOptions& po = o.place;
   ParallelFor(static_cast<int>(kf.size()), o.threads, [&](int q) {
     const int i = kf[q];
-    std::vector<std::tuple<double, int, double>> cand;  // (signature distance, node, heading)
+    std::vector<std::tuple<double, int, double>> cand, in_reach;  // (signature distance, node, heading)
     for (int c = 0; c < q; ++c) {
       const int j = kf[c];
       if (i - j < o.min_node_gap || path[i] - path[j] < po.min_path_m) continue;
       const SignatureMatch m = CompareSignatures(sig[c], sig[q], po.signature);
       cand.emplace_back(m.distance_m, j, m.theta_rad);
+      if (reach_first && std::hypot(pose(j).x - pose(i).x, pose(j).y - pose(i).y) <=
+                             PlaceCorrectionRadius(path[i] - path[j], o.loop_radius_m, po) + o.place_reach_m) {
+        in_reach.push_back(cand.back());
+      }
     }
-    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(cand), po)) {
+    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(reach_first ? in_reach : cand), po)) {
       std::optional<ScanPlaceMatch> pm =
           MatchPlace(matcher, *in.scans[j], *in.scans[i], theta, o.grid_step_m, o.grid_min_overlap, po);
       if (!pm) continue;
@@ -233,6 +237,7 @@ Status PoseGraphOptions::Validate() const {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
   }
   if (!(min_gap_path_m >= 0)) return InvalidArgument("pose graph: min_gap_path must be >= 0 m");
+  if (!(place_reach_m >= 0)) return InvalidArgument("pose graph: place_reach must be >= 0 m");
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
@@ -299,10 +304,11 @@ struct GraphRun {
 // again), and the run before that is returned too.
 
 Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
-                                       bool gate_loop_observations, const PoseGraphProgress& progress) {
+                                       bool gate_loop_observations, bool reach_first,
+                                       const PoseGraphProgress& progress) {
   const int n = static_cast<int>(in.initial.size());
   GraphRun run;
-  run.name = gate_loop_observations ? "gated" : "ungated";
+  run.name = gate_loop_observations ? "gated" : reach_first ? "ungated, place candidates in reach" : "ungated";
   std::vector<std::array<double, 3>>& x = run.x;
   x.resize(n);
   for (int i = 0; i < n; ++i) x[i] = {in.initial[i].x, in.initial[i].y, in.initial[i].theta};
@@ -379,7 +385,22 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   std::vector<ceres::LossFunctionWrapper*> place_losses;
   const auto make_place_edges_robust = [&] { make_robust(place_losses); };
   if (o.place_search && o.place.candidates > 0) {
-    for (const auto& e : PlaceLoops(in, path, pose, matcher, o, &res)) {
+    const std::vector<PoseGraphInput::Edge> place_loops = PlaceLoops(in, path, pose, matcher, o, reach_first, &res);
+    if (reach_first) {
+      // The ungated run's place search, at the same poses: when it keeps the
+      // same loops, this run is that one.
+      PoseGraphResult ungated;
+      const std::vector<PoseGraphInput::Edge> plain = PlaceLoops(in, path, pose, matcher, o, false, &ungated);
+      const auto same = [](const PoseGraphInput::Edge& a, const PoseGraphInput::Edge& b) {
+        return a.a == b.a && a.b == b.b && a.X_ab.x == b.X_ab.x && a.X_ab.y == b.X_ab.y &&
+               a.X_ab.theta == b.X_ab.theta && a.covariance == b.covariance;
+      };
+      if (std::equal(plain.begin(), plain.end(), place_loops.begin(), place_loops.end(), same)) {
+        report("place search: the same " + std::to_string(plain.size()) + " place loops as the ungated run", false);
+        return std::vector<GraphRun>{};
+      }
+    }
+    for (const auto& e : place_loops) {
       auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
       if (add(e, w)) {
         place_losses.push_back(w);
@@ -584,6 +605,45 @@ int NodeGap(const PoseGraphInput& in, const PoseGraphOptions& o) {
   return nodes < o.min_node_gap ? std::max(1, static_cast<int>(nodes)) : o.min_node_gap;
 }
 
+// Progress lines of runs that go side by side, in the order of one after the
+// other: run k's lines (after its prefix) are held until runs 0..k-1 are done.
+class OrderedProgress {
+ public:
+  OrderedProgress(const PoseGraphProgress& out, std::vector<std::string> prefixes)
+      : out_(out), prefix_(std::move(prefixes)), held_(prefix_.size()), done_(prefix_.size(), false) {}
+  PoseGraphProgress Channel(int k) {
+    return [this, k](const std::string& line) {
+      const std::lock_guard lock(mutex_);
+      if (k == live_) {
+        Emit(k, line);
+      } else {
+        held_[k].push_back(line);
+      }
+    };
+  }
+  void Done(int k) {
+    const std::lock_guard lock(mutex_);
+    done_[k] = true;
+    while (live_ < static_cast<int>(done_.size()) && done_[live_]) {
+      if (++live_ < static_cast<int>(done_.size())) {
+        for (const std::string& line : held_[live_]) Emit(live_, line);
+        held_[live_].clear();
+      }
+    }
+  }
+
+ private:
+  void Emit(int k, const std::string& line) {
+    if (out_) out_(prefix_[k] + line);
+  }
+  std::mutex mutex_;
+  const PoseGraphProgress& out_;
+  std::vector<std::string> prefix_;
+  std::vector<std::vector<std::string>> held_;
+  std::vector<bool> done_;
+  int live_ = 0;  // the first run not done: its lines go out as they come
+};
+
 }  // namespace
 
 Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphOptions& options,
@@ -596,53 +656,51 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   }
   PoseGraphOptions o = options;
   o.min_node_gap = NodeGap(in, options);  // in the result (node_gap)
-  // Whether the graph also runs ungated (compare_ungated) is known before
-  // the gated run: then, with more than one thread, the two run side by side
-  // (each its own problem; the same bytes as one after the other). Progress
-  // keeps the order of one after the other: the ungated run's lines are held
-  // until the gated run is done.
+  // Which runs there are besides the gated one (compare_ungated,
+  // place_reach_m; pose_graph.h) is known before it starts: with more than
+  // one thread they go side by side (each its own problem; the same bytes as
+  // one after the other), and the progress lines keep the order of one after
+  // the other.
   int loop_observations = 0;
   for (const auto& e : in.edges) loop_observations += LoopObservation(e, o) && ValidEdge(e, n) ? 1 : 0;
   const bool ungated_too = o.compare_ungated && o.gate_loop_observations && loop_observations > 0;
-  std::mutex progress_mutex;
-  bool gated_done = false;
-  std::vector<std::string> held;
-  const PoseGraphProgress gated_progress = [&](const std::string& line) {
-    const std::lock_guard lock(progress_mutex);
-    if (progress) progress(line);
+  const bool reach_too = o.place_search && o.place.candidates > 0 && o.place_reach_m > 0;
+  enum { kGated, kUngated, kReach };
+  OrderedProgress ordered(progress, {"", "ungated run: ", "place-reach run: "});
+  const auto run = [&](int k) {
+    Result<std::vector<GraphRun>> r = RunGraph(in, o, k == kGated && o.gate_loop_observations, k == kReach,
+                                               ordered.Channel(k));
+    ordered.Done(k);
+    return r;
   };
-  const PoseGraphProgress ungated_progress = [&](const std::string& line) {
-    const std::lock_guard lock(progress_mutex);
-    if (!gated_done) {
-      held.push_back(line);
-    } else if (progress) {
-      progress("ungated run: " + line);
-    }
-  };
-  const auto run_ungated = [&] { return RunGraph(in, o, false, ungated_progress); };
-  std::future<Result<std::vector<GraphRun>>> ungated_alongside;  // waited for on every return
-  if (ungated_too && ThreadCount(o.threads) > 1) {
+  using Runs = std::future<Result<std::vector<GraphRun>>>;  // waited for on every return
+  const auto alongside = [&](bool wanted, int k) {
+    Runs f;
+    if (!wanted || ThreadCount(o.threads) < 2) return f;
     try {
-      ungated_alongside = std::async(std::launch::async, run_ungated);
+      f = std::async(std::launch::async, run, k);
     } catch (const std::system_error&) {
       // No thread to be had: it runs after the gated one.
     }
-  }
-  OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, RunGraph(in, o, o.gate_loop_observations, gated_progress));
-  {
-    const std::lock_guard lock(progress_mutex);
-    gated_done = true;
-    for (const std::string& line : held) {
-      if (progress) progress("ungated run: " + line);
-    }
-  }
+    return f;
+  };
+  Runs ungated_alongside = alongside(ungated_too, kUngated), reach_alongside = alongside(reach_too, kReach);
+  OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, run(kGated));
   if (runs.size() > 1 || ungated_too) {
     // The graph again with every loop observation of the EKF an edge from the
     // start (pose_graph.h); of the runs, the one with the lowest robust cost
     // over the edges of them all is kept.
     OM_ASSIGN_OR_RETURN(std::vector<GraphRun> ungated,
-                        ungated_alongside.valid() ? ungated_alongside.get() : run_ungated());
+                        ungated_alongside.valid() ? ungated_alongside.get() : run(kUngated));
     runs.push_back(std::move(ungated.front()));
+  } else {
+    ordered.Done(kUngated);
+  }
+  if (reach_too) {
+    // Ungated, the place search's candidates within reach first; none when
+    // that changes no keyframe's candidates (the same run as the ungated one).
+    OM_ASSIGN_OR_RETURN(std::vector<GraphRun> reach, reach_alongside.valid() ? reach_alongside.get() : run(kReach));
+    if (!reach.empty()) runs.push_back(std::move(reach.front()));
   }
   size_t kept = 0;
   if (runs.size() > 1) {
