@@ -301,7 +301,10 @@ struct GraphRun {
 // a local round once it moves its newer node no further from the graph's
 // estimate than that round's loop radius; those that never do are added at
 // the end (least squares for one solve, then Cauchy, then the outlier passes
-// again), and the run before that is returned too.
+// again), and the run before that is returned too. With `reach_first` the
+// place candidates are chosen within reach (pose_graph.h, place_reach_m), and
+// no run is returned when that place search keeps the same loops as the one
+// without (this run would be the ungated one).
 
 Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
                                        bool gate_loop_observations, bool reach_first,
@@ -698,7 +701,8 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   }
   if (reach_too) {
     // Ungated, the place search's candidates within reach first; none when
-    // that changes no keyframe's candidates (the same run as the ungated one).
+    // its place search keeps the ungated run's place loops (it would be that
+    // run).
     OM_ASSIGN_OR_RETURN(std::vector<GraphRun> reach, reach_alongside.valid() ? reach_alongside.get() : run(kReach));
     if (!reach.empty()) runs.push_back(std::move(reach.front()));
   }
