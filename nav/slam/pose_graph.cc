@@ -394,11 +394,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
       // same loops, this run is that one.
       PoseGraphResult ungated;
       const std::vector<PoseGraphInput::Edge> plain = PlaceLoops(in, path, pose, matcher, o, false, &ungated);
-      const auto same = [](const PoseGraphInput::Edge& a, const PoseGraphInput::Edge& b) {
-        return a.a == b.a && a.b == b.b && a.X_ab.x == b.X_ab.x && a.X_ab.y == b.X_ab.y &&
-               a.X_ab.theta == b.X_ab.theta && a.covariance == b.covariance;
-      };
-      if (std::equal(plain.begin(), plain.end(), place_loops.begin(), place_loops.end(), same)) {
+      if (plain == place_loops) {
         report("place search: the same " + std::to_string(plain.size()) + " place loops as the ungated run", false);
         return std::vector<GraphRun>{};
       }

@@ -223,8 +223,8 @@ struct PoseGraphOptions {
                                       // (0 = plain least squares)
   int max_iterations = 100;           // Ceres iterations per round
   int threads = 0;                    // threads for the loop and place searches' PSM matches, and over 1
-                                      // the gated and ungated runs side by side (0 = all the hardware
-                                      // has); the result does not depend on it
+                                      // the graph's runs side by side (0 = all the hardware has); the
+                                      // result does not depend on it
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
   double odometry_edge_sigma_m = 0.05;      // m per axis, base of the odometry-translation edges (0 = none)
   double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base
@@ -233,7 +233,8 @@ struct PoseGraphOptions {
                                        // too; the lowest robust cost wins (false: left out)
   bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
   double place_reach_m = 2.0;          // m; and ungated with the place candidates within reach first
-                                       // (the correction bound + this), where that changes any (0 = not)
+                                       // (the correction bound + this), kept on where its place loops
+                                       // differ from the ungated run's (0 = not run)
 
   Status Validate() const;
   template <typename V>
@@ -328,6 +329,7 @@ struct PoseGraphInput {
     // robust_observations): Cauchy loss, outlier removal.
     bool robust = false;
     bool observation = false;               // an EKF observation (counted apart)
+    bool operator==(const Edge&) const = default;
   };
   std::vector<Edge> edges;
 };
