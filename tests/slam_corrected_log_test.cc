@@ -411,8 +411,10 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // the odometry edges; and PSM settling (psm.h), and the retry's residual
   // bound of 0.05 m (scan_odometry.h; with it the control is 0.33 m). With
   // them and the graph's ungated run (pose_graph.h) the map is 0.16 m rms,
-  // the control 0.51 m; with the place-reach run too (pose_graph.h) the
-  // control is 0.26 m, the chain 0.53 m short.
+  // the control 0.51 m; with the place-reach run too (pose_graph.h, now off)
+  // the control is 0.26 m, the chain 0.53 m short. The control keeps the
+  // start grid on every 4th searching node: with the grid by path
+  // (pose_graph.h, grid_spacing_m) it is 0.31 m, the chain 0.54 m short.
   const Prepared p = Prepare("aces", 14);
   PoseGraphOptions no_odometry_edges;
   no_odometry_edges.odometry_edge_sigma_m = 0;
@@ -420,7 +422,7 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   no_odometry_edges.min_gap_path_m = 0;
   no_odometry_edges.steps.psm.settle_steps = 0;
   no_odometry_edges.steps.sparse_max_residual_m = 0.04;
-  no_odometry_edges.place_reach_m = 0;
+  no_odometry_edges.grid_spacing_m = 0;
   const Errors with = RunGraph(p), without = RunGraph(p, no_odometry_edges);
   ASSERT_EQ(with.graph.poses.size(), p.corrected.size());
   ASSERT_EQ(without.graph.poses.size(), p.corrected.size());
@@ -446,7 +448,9 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // which closes this map without the check as well: the node gap in path
   // (pose_graph.h; 0.23 m), PSM settling (psm.h; 0.21 m), the graph's
   // ungated run (pose_graph.h; 0.22 m), the retry's residual bound of 0.05 m
-  // (scan_odometry.h; 0.21 m) and the place-reach run (pose_graph.h; 0.22 m).
+  // (scan_odometry.h; 0.21 m) and the place-reach run (pose_graph.h, now
+  // off; 0.22 m); and it keeps the start grid on every 4th searching node
+  // (with the grid by path, pose_graph.h grid_spacing_m: 0.22 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
   unchecked.loop_max_seen_through = 1.0;
@@ -454,7 +458,7 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   unchecked.steps.psm.settle_steps = 0;
   unchecked.compare_ungated = false;
   unchecked.steps.sparse_max_residual_m = 0.04;
-  unchecked.place_reach_m = 0;
+  unchecked.grid_spacing_m = 0;
   const Errors checked = RunGraph(p), open = RunGraph(p, unchecked);
   EXPECT_GT(checked.graph.matches_seen_through, 0);
   EXPECT_EQ(open.graph.matches_seen_through, 0);
@@ -488,7 +492,6 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   three_pairs.steps.free_space_filter = false;
   three_pairs.compare_ungated = false;
   three_pairs.steps.sparse_max_residual_m = 0.04;
-  three_pairs.place_reach_m = 0;
   for (uint64_t seed : {1, 2, 4, 39}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed);
@@ -547,6 +550,22 @@ TEST(SlamCorrectedLog, TheNodeGapInPathMakesTheSparseAcesMapMoreConsistent) {
   }
 }
 
+TEST(SlamCorrectedLog, TheStartGridSpacedByPathClosesACorridorDrivenTwice) {
+  // ACES, this generator's draw 21: a corridor driven twice (the map
+  // picture's right half, between the middle junction and the east side)
+  // stays 0.5 m apart between its passes when the start grid runs on every
+  // 4th searching node; with one every 4 m of path (pose_graph.h,
+  // grid_spacing_m) a grid start on the second pass finds its loop: measured
+  // 0.288 -> 0.188 m rms, 234 -> 254 loop edges.
+  PoseGraphOptions by_nodes;
+  by_nodes.grid_spacing_m = 0;
+  const Prepared p = Prepare("aces", 21);
+  const Errors by_path = RunGraph(p), every_4th = RunGraph(p, by_nodes);
+  EXPECT_LT(by_path.absolute.rmse_m, 0.23);
+  EXPECT_GT(every_4th.absolute.rmse_m, by_path.absolute.rmse_m + 0.06);
+  EXPECT_GT(by_path.graph.loop_edges, every_4th.graph.loop_edges);
+}
+
 TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   // ACES whose odometry turns 0.03 rad more per metre, draw 13: the place
   // search matches node 5 (the start, heading down the west corridor) with
@@ -562,7 +581,6 @@ TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   PoseGraphOptions no_check;
   no_check.place_conflict_m = 0;
   no_check.compare_ungated = false;
-  no_check.place_reach_m = 0;
   const Prepared p = Prepare("aces", 13, 1.0, 0.03);
   const Errors checked = RunGraph(p), unchecked = RunGraph(p, no_check);
   EXPECT_GE(checked.graph.place_conflicts, 1);
@@ -602,14 +620,17 @@ TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
   // scan_odometry.h: ACES at twice the noise draw 3 1.60 -> 0.31 m, and the
   // biased draw 2 2.28 -> 0.17 m; with the bound draw 3 closes gated.)
   // Where the ungated run is the bent one (previous test) the cost keeps the
-  // gated run.
-  PoseGraphOptions gated_only;
+  // gated run. Both runs keep the start grid on every 4th searching node:
+  // with the grid by path (pose_graph.h, grid_spacing_m) both draws close
+  // gated alone (0.17 and 0.16 m).
+  PoseGraphOptions compare;
+  compare.grid_spacing_m = 0;
+  PoseGraphOptions gated_only = compare;
   gated_only.compare_ungated = false;
-  gated_only.place_reach_m = 0;
   for (const uint64_t seed : {17, 2}) {
     SCOPED_TRACE("noise seed " + std::to_string(seed));
     const Prepared p = Prepare("aces", seed, 1.0, 0.1);
-    const Errors compared = RunGraph(p), open = RunGraph(p, gated_only);
+    const Errors compared = RunGraph(p, compare), open = RunGraph(p, gated_only);
     EXPECT_EQ(compared.graph.graph_run_kept, "ungated");
     EXPECT_EQ(open.graph.graph_runs, 1);
     EXPECT_LT(compared.absolute.rmse_m, 0.3);
@@ -625,11 +646,15 @@ TEST(SlamCorrectedLog, ThePlaceReachRunClosesALoopWhoseCandidatesWereAliasesOutO
   // (pose_graph.h, place_reach_m) closes it, and its robust cost is the
   // lowest: 0.17 m rms against 0.76 m. On draw 3 the same run takes an alias
   // (4.97 m), and the cost keeps the gated run (0.25 m).
-  PoseGraphOptions without;
-  without.place_reach_m = 0;
+  // Under the start grid on every 4th searching node (grid_spacing_m 0):
+  // with the grid by path, the default, the gated run closes draw 2 alone
+  // (0.16 m), and the place-reach run is off.
+  PoseGraphOptions with_reach, without;
+  with_reach.grid_spacing_m = without.grid_spacing_m = 0;
+  with_reach.place_reach_m = 2;
   {
     const Prepared p = Prepare("aces", 2, 2.0);
-    const Errors reach = RunGraph(p), open = RunGraph(p, without);
+    const Errors reach = RunGraph(p, with_reach), open = RunGraph(p, without);
     EXPECT_EQ(reach.graph.graph_run_kept, "ungated, place candidates in reach");
     EXPECT_EQ(reach.graph.graph_runs, 3);
     EXPECT_EQ(open.graph.graph_runs, 2);
@@ -637,7 +662,7 @@ TEST(SlamCorrectedLog, ThePlaceReachRunClosesALoopWhoseCandidatesWereAliasesOutO
     EXPECT_GT(open.absolute.rmse_m, reach.absolute.rmse_m + 0.3);
   }
   const Prepared p = Prepare("aces", 3, 2.0);
-  const Errors kept = RunGraph(p);
+  const Errors kept = RunGraph(p, with_reach);
   EXPECT_EQ(kept.graph.graph_runs, 3);
   EXPECT_EQ(kept.graph.graph_run_kept, "gated");
   EXPECT_LT(kept.absolute.rmse_m, 0.4);

@@ -231,7 +231,7 @@ Status PoseGraphOptions::Validate() const {
     return InvalidArgument("pose graph: need loop_radius > 0, loop_radius_per_m >= 0, "
                            "max_loop_radius >= loop_radius");
   }
-  if (loop_stride < 1 || grid_every < 1 || !(grid_step_m >= 0) ||
+  if (loop_stride < 1 || !(grid_spacing_m >= 0) || grid_every < 1 || !(grid_step_m >= 0) ||
       !(grid_min_overlap >= 0 && grid_min_overlap <= 1) || min_node_gap < 1 || max_candidates < 0 ||
       rounds < 1 || max_iterations < 1 || threads < 0) {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
@@ -416,6 +416,18 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
                " left out for conflicts, " + std::to_string(res.place_loops) + " kept as loops",
            !place_losses.empty());
   }
+  // The searching nodes that run the start grid: the first, then each first
+  // one grid_spacing_m of path past the last (by path, not by node count: the
+  // logs here have a scan every 0.1 to 1 m); or every grid_every-th.
+  std::vector<char> runs_grid(n, 0);
+  for (int i = o.min_node_gap, last = -1; i < n; i += o.loop_stride) {
+    if (o.grid_spacing_m <= 0) {
+      runs_grid[i] = (i / o.loop_stride) % o.grid_every == 0;
+    } else if (in.scans[i] && (last < 0 || path[i] - path[last] >= o.grid_spacing_m)) {
+      runs_grid[i] = 1;
+      last = i;
+    }
+  }
   for (int round = 1; round < o.rounds && o.max_candidates > 0; ++round) {
     // Which pairs to match depends only on the poses, so the matches run in
     // parallel and their edges are added in the same order after.
@@ -463,7 +475,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
       // error, start from a grid of positions of node i (in M) around its
       // estimate, and keep the accepted match overlapping most.
       const double r = loop_radius(i, j);
-      if (!m && o.grid_step_m > 0 && r > o.grid_step_m && (i / o.loop_stride) % o.grid_every == 0) {
+      if (!m && o.grid_step_m > 0 && r > o.grid_step_m && runs_grid[i]) {
         const int g = static_cast<int>(std::floor(r / o.grid_step_m));
         for (int gx = -g; gx <= g; ++gx) {
           for (int gy = -g; gy <= g; ++gy) {

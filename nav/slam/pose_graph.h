@@ -27,7 +27,8 @@
 // matched by PSM from the graph's relative pose (when that fails and the
 // radius is larger than `grid_step_m`, from a grid of starts inside it: the
 // accepted match overlapping most, at least `grid_min_overlap`, wins, since
-// aliases further along a corridor overlap less); an accepted match becomes an
+// aliases further along a corridor overlap less; only on searching nodes
+// `grid_spacing_m` of path apart, see below); an accepted match becomes an
 // edge with its covariance (inflated by loop_covariance_scale) and a Cauchy
 // loss of scale `loop_cauchy_sigma` (in sigmas), so a wrong match that slips
 // through PSM's checks pulls with a bounded force. Then the graph is
@@ -147,7 +148,11 @@
 // 0.556 m (draw 2 0.76 -> 0.17 m, draw 5 5.97 -> 5.27 m, none worse by more
 // than 2 mm); ACES draws 1-60 and Intel draws 1-30 within 3 mm (none worse),
 // the biased ACES draws within 0.011 m but one, 0.28 -> 0.19 m; FR079 and
-// MIT the same bytes. docs/slam.md, "The place-reach run".
+// MIT the same bytes. docs/slam.md, "The place-reach run". Off since the
+// start grid runs by path (grid_spacing_m): with it, over ACES draws 1-60 at
+// one and twice the noise, the biased draws and Intel draws 1-30, the run
+// made no map better by more than 5 mm and two broken twice-noise maps
+// worse (4.0 -> 6.8 and 1.2 -> 6.6 m); docs/slam.md, "The start grid by path".
 // Which runs there are besides the gated one is known before it starts, so
 // with more than one thread (`threads`) they go side by side, each its own
 // problem: the same bytes as one after the other, and the progress lines in
@@ -202,7 +207,9 @@ struct PoseGraphOptions {
                                       // where fewer than min_node_gap do (0 = off): "The gap" above
   int max_candidates = 3;             // matches tried per searching node
   double grid_step_m = 0.75;          // m, spacing of the start grid when a direct match fails (0 = none)
-  int grid_every = 4;                 // only every grid_every-th searching node runs the grid
+  double grid_spacing_m = 4.0;        // m of path between the searching nodes that run the grid (docs/slam.md,
+                                      // "The start grid by path"; 0 = every grid_every-th searching node)
+  int grid_every = 4;                 // searching nodes, with grid_spacing_m 0 (the grid before 4 m of path)
   double grid_min_overlap = 0.4;      // PSM overlap a grid match needs (fraction); the largest wins
   bool place_search = true;           // loops found by place signatures, see above
   PlaceSearchOptions place;           // candidates, the match and its checks (nav/slam/place_match.h)
@@ -232,9 +239,10 @@ struct PoseGraphOptions {
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
                                        // too; the lowest robust cost wins (false: left out)
   bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
-  double place_reach_m = 2.0;          // m; and ungated with the place candidates within reach first
+  double place_reach_m = 0;            // m; > 0: and ungated with the place candidates within reach first
                                        // (the correction bound + this), kept on where its place loops
-                                       // differ from the ungated run's (0 = not run)
+                                       // differ from the ungated run's (off: nothing gained with the grid
+                                       // by path, see above)
 
   Status Validate() const;
   template <typename V>
@@ -250,6 +258,7 @@ struct PoseGraphOptions {
     v("min_gap_path", min_gap_path_m, "m");
     v("max_candidates", max_candidates, "matches");
     v("grid_step", grid_step_m, "m");
+    v("grid_spacing", grid_spacing_m, "m");
     v("grid_every", grid_every, "searching nodes");
     v("grid_min_overlap", grid_min_overlap, "fraction");
     v("place_search", place_search, "bool");

@@ -299,6 +299,7 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   PoseGraphOptions one, four;
   one.threads = 1;
   four.threads = 4;
+  one.place_reach_m = four.place_reach_m = 2;  // the third run (off by default)
   // Four threads, with a progress listener: neither changes a byte. The
   // listener hears every stage in order, the runs one after the other,
   // though they ran at once.
