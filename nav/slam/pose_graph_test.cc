@@ -362,6 +362,11 @@ TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphOptions bad_threads;
   bad_threads.threads = -1;
   EXPECT_FALSE(bad_threads.Validate().ok());
+  PoseGraphOptions bad_grid_spacing;
+  bad_grid_spacing.grid_spacing_m = std::nan("");
+  EXPECT_FALSE(bad_grid_spacing.Validate().ok());
+  bad_grid_spacing.grid_spacing_m = 0;  // every grid_every-th searching node
+  EXPECT_TRUE(bad_grid_spacing.Validate().ok());
   PoseGraphOptions bad_odometry_edges;
   bad_odometry_edges.odometry_edge_sigma_per_m = std::nan("");
   EXPECT_FALSE(bad_odometry_edges.Validate().ok());
