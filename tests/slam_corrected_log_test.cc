@@ -551,12 +551,12 @@ TEST(SlamCorrectedLog, TheNodeGapInPathMakesTheSparseAcesMapMoreConsistent) {
 }
 
 TEST(SlamCorrectedLog, TheStartGridSpacedByPathClosesACorridorDrivenTwice) {
-  // ACES, this generator's draw 21: a corridor driven twice (the map
-  // picture's right half, between the middle junction and the east side)
-  // stays 0.5 m apart between its passes when the start grid runs on every
-  // 4th searching node; with one every 4 m of path (pose_graph.h,
-  // grid_spacing_m) a grid start on the second pass finds its loop: measured
-  // 0.288 -> 0.188 m rms, 234 -> 254 loop edges.
+  // ACES, this generator's draw 21: a corridor driven twice (right of the
+  // middle junction in `eval trajectory --picture`) stays 0.5 m apart
+  // between its passes when the start grid runs on every 4th searching node;
+  // with it on nodes 4 m of path apart (pose_graph.h, grid_spacing_m) the
+  // passes lie together: measured 0.288 -> 0.188 m rms, 234 -> 254 loop
+  // edges.
   PoseGraphOptions by_nodes;
   by_nodes.grid_spacing_m = 0;
   const Prepared p = Prepare("aces", 21);
