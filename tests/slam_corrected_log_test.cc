@@ -411,7 +411,7 @@ TEST(SlamCorrectedLog, OdometryTranslationEdgesHoldTheAlongTrackMotionPsmCannotS
   // the odometry edges; and PSM settling (psm.h), and the retry's residual
   // bound of 0.05 m (scan_odometry.h; with it the control is 0.33 m). With
   // them and the graph's ungated run (pose_graph.h) the map is 0.16 m rms,
-  // the control 0.51 m; with the place-reach run too (pose_graph.h, now off)
+  // the control 0.51 m; with the place-reach run too (since removed)
   // the control is 0.26 m, the chain 0.53 m short. The control keeps the
   // start grid on every 4th searching node: with the grid by path
   // (pose_graph.h, grid_spacing_m) it is 0.31 m, the chain 0.54 m short.
@@ -448,8 +448,8 @@ TEST(SlamCorrectedLog, LoopMatchesWhoseScansSeeThroughEachOtherAreRefused) {
   // which closes this map without the check as well: the node gap in path
   // (pose_graph.h; 0.23 m), PSM settling (psm.h; 0.21 m), the graph's
   // ungated run (pose_graph.h; 0.22 m), the retry's residual bound of 0.05 m
-  // (scan_odometry.h; 0.21 m) and the place-reach run (pose_graph.h, now
-  // off; 0.22 m); and it keeps the start grid on every 4th searching node
+  // (scan_odometry.h; 0.21 m) and the place-reach run (since removed;
+  // 0.22 m); and it keeps the start grid on every 4th searching node
   // (with the grid by path, pose_graph.h grid_spacing_m: 0.22 m).
   const Prepared p = Prepare("aces", 5);
   PoseGraphOptions unchecked;
@@ -480,7 +480,7 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheFirstAcesLoopThroughAnAliasedCorridor) 
   // pairs left the loop open (4.1 m rms; 7.0 m with PSM settling, psm.h,
   // and the control leaves out the graph's ungated run, pose_graph.h, which
   // closes it with 3 pairs too, and so do the retry's residual bound of
-  // 0.05 m, scan_odometry.h, and the place-reach run, pose_graph.h: 0.24 m).
+  // 0.05 m, scan_odometry.h, and the place-reach run, since removed: 0.24 m).
   // The draw 1 control leaves out settling.
   PoseGraphOptions refuse_ambiguous;
   refuse_ambiguous.place_disambiguation_nodes = 0;
@@ -576,7 +576,7 @@ TEST(SlamCorrectedLog, APlaceMatchThatConflictsWithAMorePlausibleOneIsLeftOut) {
   // plausible (the smaller correction for its radius) is kept (pose_graph.h).
   // Measured: 0.21 m rms against the corrected poses, 3.1 m without the check
   // (three loops left 6-8 m open). The control also leaves out the graph's
-  // ungated and place-reach runs (pose_graph.h), with either of which it
+  // ungated run and the place-reach run (since removed), with either of which it
   // closes without the check too (0.22 and 0.20 m).
   PoseGraphOptions no_check;
   no_check.place_conflict_m = 0;
@@ -636,36 +636,6 @@ TEST(SlamCorrectedLog, TheGatedRunLosesToTheUngatedOneWhenItLeavesLoopsOpen) {
     EXPECT_LT(compared.absolute.rmse_m, 0.3);
     EXPECT_GT(open.absolute.rmse_m, compared.absolute.rmse_m + 0.2);
   }
-}
-
-TEST(SlamCorrectedLog, ThePlaceReachRunClosesALoopWhoseCandidatesWereAliasesOutOfReach) {
-  // ACES at twice the noise, draw 2: the start (nodes 0-30, 2.4 m off) is
-  // never matched with its revisit, because each of its keyframes' three
-  // most similar older ones lie farther away than any correction the place
-  // search allows. The ungated run with the candidates within reach first
-  // (pose_graph.h, place_reach_m) closes it, and its robust cost is the
-  // lowest: 0.17 m rms against 0.76 m. On draw 3 the same run takes an alias
-  // (4.97 m), and the cost keeps the gated run (0.25 m).
-  // Under the start grid on every 4th searching node (grid_spacing_m 0):
-  // with the grid by path, the default, the gated run closes draw 2 alone
-  // (0.16 m), and the place-reach run is off.
-  PoseGraphOptions with_reach, without;
-  with_reach.grid_spacing_m = without.grid_spacing_m = 0;
-  with_reach.place_reach_m = 2;
-  {
-    const Prepared p = Prepare("aces", 2, 2.0);
-    const Errors reach = RunGraph(p, with_reach), open = RunGraph(p, without);
-    EXPECT_EQ(reach.graph.graph_run_kept, "ungated, place candidates in reach");
-    EXPECT_EQ(reach.graph.graph_runs, 3);
-    EXPECT_EQ(open.graph.graph_runs, 2);
-    EXPECT_LT(reach.absolute.rmse_m, 0.3);
-    EXPECT_GT(open.absolute.rmse_m, reach.absolute.rmse_m + 0.3);
-  }
-  const Prepared p = Prepare("aces", 3, 2.0);
-  const Errors kept = RunGraph(p, with_reach);
-  EXPECT_EQ(kept.graph.graph_runs, 3);
-  EXPECT_EQ(kept.graph.graph_run_kept, "gated");
-  EXPECT_LT(kept.absolute.rmse_m, 0.4);
 }
 
 TEST(SlamCorrectedLog, TheEkfRefusesObservationsWhoseScansSeeThroughEachOther) {

@@ -73,7 +73,7 @@ bool SqrtInfo(const Eigen::Matrix3d& cov, Eigen::Matrix3d* L) {
 template <typename PoseOf>
 std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std::vector<double>& path,
                                              const PoseOf& pose, const ScanStepMatcher& matcher,
-                                             const PoseGraphOptions& o, bool reach_first, PoseGraphResult* res) {
+                                             const PoseGraphOptions& o, PoseGraphResult* res) {
   const int n = static_cast<int>(in.initial.size());
   std::vector<int> kf;
   std::vector<ScanSignature> sig;
@@ -104,18 +104,14 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
   const PlaceSearchOptions& po = o.place;
   ParallelFor(static_cast<int>(kf.size()), o.threads, [&](int q) {
     const int i = kf[q];
-    std::vector<std::tuple<double, int, double>> cand, in_reach;  // (signature distance, node, heading)
+    std::vector<std::tuple<double, int, double>> cand;  // (signature distance, node, heading)
     for (int c = 0; c < q; ++c) {
       const int j = kf[c];
       if (i - j < o.min_node_gap || path[i] - path[j] < po.min_path_m) continue;
       const SignatureMatch m = CompareSignatures(sig[c], sig[q], po.signature);
       cand.emplace_back(m.distance_m, j, m.theta_rad);
-      if (reach_first && std::hypot(pose(j).x - pose(i).x, pose(j).y - pose(i).y) <=
-                             PlaceCorrectionRadius(path[i] - path[j], o.loop_radius_m, po) + o.place_reach_m) {
-        in_reach.push_back(cand.back());
-      }
     }
-    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(reach_first ? in_reach : cand), po)) {
+    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(cand), po)) {
       std::optional<ScanPlaceMatch> pm =
           MatchPlace(matcher, *in.scans[j], *in.scans[i], theta, o.grid_step_m, o.grid_min_overlap, po);
       if (!pm) continue;
@@ -237,7 +233,6 @@ Status PoseGraphOptions::Validate() const {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
   }
   if (!(min_gap_path_m >= 0)) return InvalidArgument("pose graph: min_gap_path must be >= 0 m");
-  if (!(place_reach_m >= 0)) return InvalidArgument("pose graph: place_reach must be >= 0 m");
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
@@ -301,17 +296,13 @@ struct GraphRun {
 // a local round once it moves its newer node no further from the graph's
 // estimate than that round's loop radius; those that never do are added at
 // the end (least squares for one solve, then Cauchy, then the outlier passes
-// again), and the run before that is returned too. With `reach_first` the
-// place candidates are chosen within reach (pose_graph.h, place_reach_m), and
-// no run is returned when that place search keeps the same loops as the one
-// without (this run would be the ungated one).
+// again), and the run before that is returned too.
 
 Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraphOptions& o,
-                                       bool gate_loop_observations, bool reach_first,
-                                       const PoseGraphProgress& progress) {
+                                       bool gate_loop_observations, const PoseGraphProgress& progress) {
   const int n = static_cast<int>(in.initial.size());
   GraphRun run;
-  run.name = gate_loop_observations ? "gated" : reach_first ? "ungated, place candidates in reach" : "ungated";
+  run.name = gate_loop_observations ? "gated" : "ungated";
   std::vector<std::array<double, 3>>& x = run.x;
   x.resize(n);
   for (int i = 0; i < n; ++i) x[i] = {in.initial[i].x, in.initial[i].y, in.initial[i].theta};
@@ -388,17 +379,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   std::vector<ceres::LossFunctionWrapper*> place_losses;
   const auto make_place_edges_robust = [&] { make_robust(place_losses); };
   if (o.place_search && o.place.candidates > 0) {
-    const std::vector<PoseGraphInput::Edge> place_loops = PlaceLoops(in, path, pose, matcher, o, reach_first, &res);
-    if (reach_first) {
-      // The ungated run's place search, at the same poses: when it keeps the
-      // same loops, this run is that one.
-      PoseGraphResult ungated;
-      const std::vector<PoseGraphInput::Edge> plain = PlaceLoops(in, path, pose, matcher, o, false, &ungated);
-      if (plain == place_loops) {
-        report("place search: the same " + std::to_string(plain.size()) + " place loops as the ungated run", false);
-        return std::vector<GraphRun>{};
-      }
-    }
+    const std::vector<PoseGraphInput::Edge> place_loops = PlaceLoops(in, path, pose, matcher, o, &res);
     for (const auto& e : place_loops) {
       auto* w = new ceres::LossFunctionWrapper(nullptr, ceres::TAKE_OWNERSHIP);
       if (add(e, w)) {
@@ -667,20 +648,17 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
   }
   PoseGraphOptions o = options;
   o.min_node_gap = NodeGap(in, options);  // in the result (node_gap)
-  // Which runs there are besides the gated one (compare_ungated,
-  // place_reach_m; pose_graph.h) is known before it starts: with more than
-  // one thread they go side by side (each its own problem; the same bytes as
-  // one after the other), and the progress lines keep the order of one after
-  // the other.
+  // Whether the graph runs ungated too (compare_ungated, pose_graph.h) is
+  // known before it starts: with more than one thread the two runs go side by
+  // side (each its own problem; the same bytes as one after the other), and
+  // the progress lines keep the order of one after the other.
   int loop_observations = 0;
   for (const auto& e : in.edges) loop_observations += LoopObservation(e, o) && ValidEdge(e, n) ? 1 : 0;
   const bool ungated_too = o.compare_ungated && o.gate_loop_observations && loop_observations > 0;
-  const bool reach_too = o.place_search && o.place.candidates > 0 && o.place_reach_m > 0;
-  enum { kGated, kUngated, kReach };
-  OrderedProgress ordered(progress, {"", "ungated run: ", "place-reach run: "});
+  enum { kGated, kUngated };
+  OrderedProgress ordered(progress, {"", "ungated run: "});
   const auto run = [&](int k) {
-    Result<std::vector<GraphRun>> r = RunGraph(in, o, k == kGated && o.gate_loop_observations, k == kReach,
-                                               ordered.Channel(k));
+    Result<std::vector<GraphRun>> r = RunGraph(in, o, k == kGated && o.gate_loop_observations, ordered.Channel(k));
     ordered.Done(k);
     return r;
   };
@@ -695,7 +673,7 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     }
     return f;
   };
-  Runs ungated_alongside = alongside(ungated_too, kUngated), reach_alongside = alongside(reach_too, kReach);
+  Runs ungated_alongside = alongside(ungated_too, kUngated);
   OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, run(kGated));
   if (runs.size() > 1 || ungated_too) {
     // The graph again with every loop observation of the EKF an edge from the
@@ -706,13 +684,6 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     runs.push_back(std::move(ungated.front()));
   } else {
     ordered.Done(kUngated);
-  }
-  if (reach_too) {
-    // Ungated, the place search's candidates within reach first; none when
-    // its place search keeps the ungated run's place loops (it would be that
-    // run).
-    OM_ASSIGN_OR_RETURN(std::vector<GraphRun> reach, reach_alongside.valid() ? reach_alongside.get() : run(kReach));
-    if (!reach.empty()) runs.push_back(std::move(reach.front()));
   }
   size_t kept = 0;
   if (runs.size() > 1) {

@@ -133,34 +133,16 @@
 // sparse retry bound at 0.05 m (scan_odometry.h) ACES 0.197 -> 0.191 m, the
 // biased ACES draws' worst mean 0.251 -> 0.239 m. docs/slam.md, "The
 // ungated run, compared on every log".
-// The place-reach run (`place_reach_m`): ungated again, with each place
-// keyframe's candidates (its `place.candidates` most similar older ones)
-// chosen among those lying within the correction the place search allows
-// (PlaceCorrectionRadius) + place_reach_m of it. A kept place match never
-// moved a node more than 0.29 m from its keyframe (183 over ACES draws 1-20
-// at one and twice the noise), so the others cannot pass; but as the most
-// similar they take the slots (ACES at twice the noise, draw 2: the start's
-// keyframes get only corridor keyframes 27 m away, and the start stays 2.4 m
-// off). As the only place search it lets new aliases in (draw 3 0.25 -> 4.97
-// m), so it is one more run for the robust cost to choose from, and it stops
-// after its place search when that keeps the same place loops as the
-// ungated run's (then it is that run). Twice the noise, draws 1-20: 0.620 ->
-// 0.556 m (draw 2 0.76 -> 0.17 m, draw 5 5.97 -> 5.27 m, none worse by more
-// than 2 mm); ACES draws 1-60 and Intel draws 1-30 within 3 mm (none worse),
-// the biased ACES draws within 0.011 m but one, 0.28 -> 0.19 m; FR079 and
-// MIT the same bytes. docs/slam.md, "The place-reach run". Off since the
-// start grid runs by path (grid_spacing_m): with it, over ACES draws 1-60 at
-// one and twice the noise, the biased draws and Intel draws 1-30, the run
-// made no map better by more than 5 mm and two broken twice-noise maps
-// worse (4.0 -> 6.8 and 1.2 -> 6.6 m); docs/slam.md, "The start grid by path".
-// Which runs there are besides the gated one is known before it starts, so
-// with more than one thread (`threads`) they go side by side, each its own
+// (A third run, ungated with the place candidates within reach first, was
+// measured and removed: with the start grid by path it made no map better;
+// docs/slam.md, "The place-reach run" and "The start grid by path".)
+// Whether the graph runs ungated too is known before it starts, so with
+// more than one thread (`threads`) the runs go side by side, each its own
 // problem: the same bytes as one after the other, and the progress lines in
 // that order (a run's are held until the runs before it are done). On 2
 // cores, where the loop searches' matches already fill both, FR079 takes
 // 1.4x the wall time of one run instead of 1.6x; where the solves dominate
-// (the 4050-scan log) 47 -> 34 s, 49 s with the place-reach run
-// (docs/BENCHMARKS.md, "Side by side", "The place-reach run").
+// (the 4050-scan log) 47 -> 34 s (docs/BENCHMARKS.md, "Side by side").
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
@@ -239,10 +221,6 @@ struct PoseGraphOptions {
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
                                        // too; the lowest robust cost wins (false: left out)
   bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
-  double place_reach_m = 0;            // m; > 0: and ungated with the place candidates within reach first
-                                       // (the correction bound + this), kept on where its place loops
-                                       // differ from the ungated run's (off: nothing gained with the grid
-                                       // by path, see above)
 
   Status Validate() const;
   template <typename V>
@@ -285,7 +263,6 @@ struct PoseGraphOptions {
     v("gate_loop_observations", gate_loop_observations, "bool");
     v("late_loop_observations", late_loop_observations, "bool");
     v("compare_ungated", compare_ungated, "bool");
-    v("place_reach", place_reach_m, "m");
   }
 };
 
@@ -310,8 +287,7 @@ struct PoseGraphResult {
   int node_gap = 0;               // nodes, the gap used (min_node_gap, or fewer on a sparse log)
   int loop_observations_left_out = 0;  // EKF loop observations not in the run kept
   int graph_runs = 1;             // runs compared (see above)
-  std::string graph_run_kept = "gated";  // "gated", "gated, late observations", "ungated" or
-                                          // "ungated, place candidates in reach"
+  std::string graph_run_kept = "gated";  // "gated", "gated, late observations" or "ungated"
   double final_cost = 0;
 };
 
@@ -338,7 +314,6 @@ struct PoseGraphInput {
     // robust_observations): Cauchy loss, outlier removal.
     bool robust = false;
     bool observation = false;               // an EKF observation (counted apart)
-    bool operator==(const Edge&) const = default;
   };
   std::vector<Edge> edges;
 };

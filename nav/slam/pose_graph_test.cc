@@ -286,9 +286,8 @@ TEST(PoseGraph, PlaceSearchClosesALoopBeyondTheLocalSearchRadius) {
 }
 
 // The loop and place searches match in parallel and merge in order, and with
-// an EKF loop observation the gated, ungated and place-reach runs go side by
-// side: the same bytes with one thread (one run after the other) and with
-// four.
+// an EKF loop observation the gated and ungated runs go side by side: the
+// same bytes with one thread (one run after the other) and with four.
 TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   RingRun r = MakeRing(3);
   // The second lap's first node (0.2 m inside the first lap) observed from
@@ -299,7 +298,6 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   PoseGraphOptions one, four;
   one.threads = 1;
   four.threads = 4;
-  one.place_reach_m = four.place_reach_m = 2;  // the third run (off by default)
   // Four threads, with a progress listener: neither changes a byte. The
   // listener hears every stage in order, the runs one after the other,
   // though they ran at once.
@@ -307,7 +305,7 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   auto a = OptimizeGraph(r.input, one);
   auto b = OptimizeGraph(r.input, four, [&](const std::string& line) { lines.push_back(line); });
   ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_EQ(a->graph_runs, 3);
+  EXPECT_EQ(a->graph_runs, 2);
   ASSERT_GE(lines.size(), 7u);
   EXPECT_EQ(lines[0].rfind("initial solve: ", 0), 0u) << lines[0];
   EXPECT_EQ(lines[1].rfind("place search: ", 0), 0u) << lines[1];
@@ -317,14 +315,8 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   });
   ASSERT_NE(first_ungated, lines.end());
   EXPECT_EQ(first_ungated->rfind("ungated run: initial solve: ", 0), 0u) << *first_ungated;
-  // Then the place-reach run's (pose_graph.h: on this ring its place search
-  // keeps loops of its own, so it runs through), and the comparison.
-  const auto first_reach = std::find_if(first_ungated, lines.end(), [](const std::string& l) {
-    return l.rfind("place-reach run: ", 0) == 0;
-  });
-  ASSERT_NE(first_reach, lines.end());
-  for (auto l = first_ungated; l != first_reach; ++l) EXPECT_EQ(l->rfind("ungated run: ", 0), 0u) << *l;
-  for (auto l = first_reach; l + 1 != lines.end(); ++l) EXPECT_EQ(l->rfind("place-reach run: ", 0), 0u) << *l;
+  // Then only the ungated run's, and the comparison.
+  for (auto l = first_ungated; l + 1 != lines.end(); ++l) EXPECT_EQ(l->rfind("ungated run: ", 0), 0u) << *l;
   EXPECT_EQ(lines.back().rfind("robust cost over ", 0), 0u) << lines.back();
   ASSERT_GE(a->place_loops + a->loop_edges, 2) << "the run must have searched and found loops";
   EXPECT_EQ(a->graph_run_kept, b->graph_run_kept);
