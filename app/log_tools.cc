@@ -46,6 +46,11 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
     spdlog::warn("{}: {} range readings were 'nan' or 'inf' (the first at {}): read as no return",
                  carmen_path, carmen.nonfinite_ranges, carmen.first_nonfinite_range);
   }
+  if (carmen.repeated_scan_stamps > 0) {
+    spdlog::warn("{}: {} of {} scans have the stamp of the scan before them (stamps printed too coarsely?): "
+                 "read in file order; relations and trajectory errors, which pair poses by stamp, cannot "
+                 "tell them apart", carmen_path, carmen.repeated_scan_stamps, carmen.scans);
+  }
   if (carmen.rear_scans_ignored > 0) {
     spdlog::warn("{}: {} RLASER lines (a rear laser) were not read: the front laser only "
                  "(robot/carmen_log.h says why)", carmen_path, carmen.rear_scans_ignored);

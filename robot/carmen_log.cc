@@ -185,7 +185,6 @@ constexpr const char* kLaserKindName[kLaserKinds] = {"ROBOTLASER1", "FLASER", "R
 
 struct Stamped {
   LogRecord record;
-  int kind_order;  // odometry before a scan with the same stamp
   int laser_kind;  // LaserKind of a scan; -1 for odometry
   int nonfinite_ranges = 0;  // of a scan: readings "nan" or "inf" (no return)
   int64_t line = 0;          // of a scan: its line number
@@ -267,10 +266,10 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       Odometry o;
       o.stamp = p.odom->first;
       o.X_OB = p.odom->second;
-      items.push_back({{"", o}, 0, -1});
+      items.push_back({{"", o}, -1});
     }
     if (p.scan) {
-      items.push_back({{options.laser_id, std::move(*p.scan)}, 1, laser_kind, t.nonfinite_ranges(), log.lines});
+      items.push_back({{options.laser_id, std::move(*p.scan)}, laser_kind, t.nonfinite_ranges(), log.lines});
     }
   }
   if (in.bad()) return IoError("read error in CARMEN log '" + path + "'");
@@ -291,13 +290,19 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     }
     return other;
   });
-  std::stable_sort(items.begin(), items.end(), [](const Stamped& a, const Stamped& b) {
-    const Time ta = a.record.stamp(), tb = b.record.stamp();
-    return ta != tb ? ta < tb : a.kind_order < b.kind_order;
-  });
+  // By stamp; on one stamp in file order (a laser line's own odometry pose
+  // is read before its scan). Ordering odometry before every scan of its
+  // stamp put all of a coarsely stamped log's odometry before its first scan.
+  std::stable_sort(items.begin(), items.end(),
+                   [](const Stamped& a, const Stamped& b) { return a.record.stamp() < b.record.stamp(); });
   // Wheel distances from consecutive odometry poses.
   std::optional<Pose2> previous;
+  std::optional<Time> previous_scan;
   for (Stamped& s : items) {
+    if (s.laser_kind >= 0) {
+      log.repeated_scan_stamps += previous_scan == s.record.stamp();
+      previous_scan = s.record.stamp();
+    }
     if (auto* o = std::get_if<Odometry>(&s.record.data)) {
       if (previous) {
         const WheelDistances w = WheelDistancesBetween(*previous, o->X_OB, options.wheel_base_m);

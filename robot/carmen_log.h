@@ -74,7 +74,9 @@ struct FlaserGeometry {
 FlaserGeometry GuessFlaserGeometry(int beams, double resolution_deg = 0);
 
 struct CarmenLog {
-  std::vector<LogRecord> records;     // scans and odometry, stable-sorted by stamp
+  std::vector<LogRecord> records;     // scans and odometry, stable-sorted by stamp (records with one
+                                      // stamp stay in file order: logs whose stamps are printed too
+                                      // coarsely, 1.13486e+09, have hundreds of lines on one stamp)
   std::vector<std::string> problems;  // "path:line: why" for every skipped line
   int64_t lines = 0;                  // lines read
   int64_t scans = 0;
@@ -84,6 +86,7 @@ struct CarmenLog {
   int64_t rear_scans_ignored = 0;       // RLASER lines (not read, see above)
   int64_t nonfinite_ranges = 0;         // "nan" / "inf" range readings, read as no return
   std::string first_nonfinite_range;    // "path:line" of the first of them
+  int64_t repeated_scan_stamps = 0;     // scans stamped like the scan before them
 };
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});

@@ -55,6 +55,32 @@ TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
   EXPECT_EQ(log->problems.size(), 1u);
 }
 
+TEST(CarmenLog, ScansOnOneStampKeepTheirOrderAndTheirOwnOdometry) {
+  // The SLAM-corrected CSAIL log prints its stamps to 6 digits (1.13486e+09):
+  // hundreds of lines on one stamp. Each scan must follow its own line's
+  // odometry pose, not all the log's odometry (odometry first on a stamp put
+  // every pose before the first scan, and the map fell apart: 0 loops, 93
+  // pairs disagreeing, against 121 loops and 1 with the stamps rewritten).
+  const std::string path = Write("omnimerge_carmen_repeated_stamps.clf",
+      "FLASER 3 1.0 2.0 3.0 0 0 0 0 0 0 1.13486e+09 host 1.13486e+09\n"
+      "FLASER 3 1.1 2.1 3.1 0.5 0 0 0.5 0 0 1.13486e+09 host 1.13486e+09\n"
+      "FLASER 3 1.2 2.2 3.2 1.0 0 0 1.0 0 0 1.13486e+09 host 1.13486e+09\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  EXPECT_EQ(log->repeated_scan_stamps, 2);
+  ASSERT_EQ(log->records.size(), 6u);
+  for (size_t k = 0; k < 3; ++k) {
+    const auto* o = std::get_if<Odometry>(&log->records[2 * k].data);
+    const auto* scan = std::get_if<LaserScan>(&log->records[2 * k + 1].data);
+    ASSERT_TRUE(o && scan) << k;
+    EXPECT_DOUBLE_EQ(o->X_OB.x, 0.5 * k);
+    EXPECT_FLOAT_EQ(scan->ranges[0], 1.0f + 0.1f * k);
+    if (k > 0) {
+      EXPECT_NEAR(o->left_m, 0.5, 1e-12);  // the step from the line before
+    }
+  }
+}
+
 TEST(CarmenLog, NonFiniteRangesAreNoReturnsAndTheScanIsKept) {
   // A "nan" or "inf" range costs its beam, not the scan; a non-finite pose
   // still costs the line (there is no pose to guess).
