@@ -662,18 +662,14 @@ Result<PoseGraphResult> OptimizeGraph(const PoseGraphInput& in, const PoseGraphO
     ordered.Done(k);
     return r;
   };
-  using Runs = std::future<Result<std::vector<GraphRun>>>;  // waited for on every return
-  const auto alongside = [&](bool wanted, int k) {
-    Runs f;
-    if (!wanted || ThreadCount(o.threads) < 2) return f;
+  std::future<Result<std::vector<GraphRun>>> ungated_alongside;  // waited for on every return
+  if (ungated_too && ThreadCount(o.threads) >= 2) {
     try {
-      f = std::async(std::launch::async, run, k);
+      ungated_alongside = std::async(std::launch::async, run, kUngated);
     } catch (const std::system_error&) {
       // No thread to be had: it runs after the gated one.
     }
-    return f;
-  };
-  Runs ungated_alongside = alongside(ungated_too, kUngated);
+  }
   OM_ASSIGN_OR_RETURN(std::vector<GraphRun> runs, run(kGated));
   if (runs.size() > 1 || ungated_too) {
     // The graph again with every loop observation of the EKF an edge from the
