@@ -48,8 +48,8 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
   }
   if (carmen.repeated_scan_stamps > 0) {
     spdlog::warn("{}: {} of {} scans have the stamp of the scan before them (stamps printed too coarsely?): "
-                 "read in file order; relations and trajectory errors, which pair poses by stamp, cannot "
-                 "tell them apart", carmen_path, carmen.repeated_scan_stamps, carmen.scans);
+                 "read in file order; the relations metric cannot tell them apart (the trajectory error "
+                 "pairs them in order against a reference with as many on each stamp)", carmen_path, carmen.repeated_scan_stamps, carmen.scans);
   }
   if (carmen.rear_scans_ignored > 0) {
     spdlog::warn("{}: {} RLASER lines (a rear laser) were not read: the front laser only "

@@ -256,6 +256,30 @@ TEST(SlamCorrectedLog, PoseGraphClosesTheLoopsOfTheSubsampledIntelLog) {
   EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
 }
 
+TEST(SlamCorrectedLog, TheCoarselyStampedCsailLogIsMappedAndScoredScanByScan) {
+  // The corrected CSAIL log prints its stamps to 6 digits: 404 of its 406
+  // scans repeat the stamp of the one before (docs/slam.md, CARMEN reader).
+  // Read in file order, the map closes its loops (0 loop edges when all the
+  // odometry came before the first scan); the trajectory error pairs the
+  // scans in order (16.8 m rms over draws 1-5 when it paired every pose of a
+  // stamp with the first).
+  const Prepared p = Prepare("csail", 1);
+  const Errors e = RunGraph(p);
+  EXPECT_EQ(e.absolute.poses, static_cast<int>(p.corrected.size()));
+  EXPECT_EQ(e.absolute.skipped, 0);
+  EXPECT_GT(e.graph.loop_edges, 50);  // 105-121 over draws 1-5
+  // 0.107-0.158 m over draws 1-5, as far off as the Intel and ACES maps
+  // (the corrected poses' own floor, docs/slam.md).
+  EXPECT_LT(e.absolute.rmse_m, 0.3);
+  // Scored on the corrected poses' pairs (none could be paired before): the
+  // scans agree better at the graph's poses, 0.015 against 0.022 m (loop
+  // pairs 0.022 against 0.036 m). The relations metric, which pairs by
+  // stamp alone, cannot be read on this log.
+  EXPECT_GT(e.consistency.loop_pairs, 0);
+  EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
+  EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);
+}
+
 TEST(SlamCorrectedLog, OdometryHalfAStepShortIsOverruledByTheStartThatFindsTheStep) {
   // Intel scans at 2460.49 s and 2464.64 s, a 1 m step, with the odometry the
   // x3 stress draw of docs/slam.md gave it: 0.5 m short. PSM from that

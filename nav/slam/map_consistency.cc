@@ -225,9 +225,11 @@ Result<ReferenceConsistency> CompareWithReference(const EkfSlam& slam, const std
   ReferenceConsistency c;
   c.estimate = ReferenceScansAt(slam, estimate);
   c.reference = c.estimate;
+  const std::vector<int> paired = PairInTime(estimate, reference, max_dt_s);
   for (size_t k = 0; k < c.reference.X_MB.size(); ++k) {
-    const TimedPose* p = NearestInTime(reference, c.reference.stamp_s[k], max_dt_s);
-    c.reference.X_MB[k] = p ? p->pose : Pose2{nan, nan, nan};
+    const int node = slam.references()[k].node;
+    const bool placed = node >= 0 && node < static_cast<int>(estimate.size()) && paired[node] >= 0;
+    c.reference.X_MB[k] = placed ? reference[paired[node]].pose : Pose2{nan, nan, nan};
   }
   OM_ASSIGN_OR_RETURN(const std::vector<OverlappingPair> pairs,
                       OverlappingScanPairs(c.reference.scans, c.reference.X_MB, o));

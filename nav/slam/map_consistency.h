@@ -91,7 +91,8 @@ PlacedScans ReferenceScansAt(const EkfSlam& slam, const std::vector<TimedPose>& 
 
 // The estimate against a reference trajectory (a corrected log's, say): the
 // map's reference scans at `estimate`'s poses and at `reference`'s (the pose
-// nearest in time to each scan's stamp, within max_dt_s, else not finite),
+// paired with the scan's node by PairInTime, nav/slam/trajectory.h, within
+// max_dt_s, else not finite),
 // both scored on the pairs the scans overlap in at the reference's poses:
 // which of the two the scans agree with better. `reference` sorted by stamp.
 struct ReferenceConsistency {

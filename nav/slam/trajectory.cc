@@ -92,6 +92,30 @@ const TimedPose* NearestInTime(const std::vector<TimedPose>& poses, double t, do
   return best && std::abs(best->stamp_s - t) <= max_dt_s ? best : nullptr;
 }
 
+std::vector<int> PairInTime(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& reference,
+                            double max_dt_s) {
+  const auto by_stamp = [](const TimedPose& p, double v) { return p.stamp_s < v; };
+  std::vector<int> pair(estimate.size(), -1);
+  for (size_t i = 0; i < estimate.size();) {
+    const double t = estimate[i].stamp_s;
+    size_t run = i + 1;  // estimate[i, run) share stamp t
+    while (run < estimate.size() && estimate[run].stamp_s == t) ++run;
+    const auto first = std::lower_bound(reference.begin(), reference.end(), t, by_stamp);
+    const auto last = std::upper_bound(reference.begin(), reference.end(), t,
+                                       [](double v, const TimedPose& p) { return v < p.stamp_s; });
+    const bool in_order = run - i > 1 && last - first == static_cast<std::ptrdiff_t>(run - i);
+    for (size_t k = i; k < run; ++k) {
+      if (in_order) {
+        pair[k] = static_cast<int>(first - reference.begin() + (k - i));
+      } else if (const TimedPose* p = NearestInTime(reference, t, max_dt_s)) {
+        pair[k] = static_cast<int>(p - reference.data());
+      }
+    }
+    i = run;
+  }
+  return pair;
+}
+
 Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s) {
@@ -136,10 +160,11 @@ Result<AbsoluteTrajectoryError> EvaluateAbsoluteTrajectory(const std::vector<Tim
                                                            double max_dt_s) {
   AbsoluteTrajectoryError r;
   std::vector<std::pair<Pose2, Pose2>> pairs;  // (X_MB, X_RB)
-  for (const TimedPose& e : estimate) {
-    const TimedPose* ref = NearestInTime(reference, e.stamp_s, max_dt_s);
-    if (ref && e.pose.IsFinite() && ref->pose.IsFinite()) {
-      pairs.emplace_back(e.pose, ref->pose);
+  const std::vector<int> paired = PairInTime(estimate, reference, max_dt_s);
+  for (size_t i = 0; i < estimate.size(); ++i) {
+    const Pose2& e = estimate[i].pose;
+    if (paired[i] >= 0 && e.IsFinite() && reference[paired[i]].pose.IsFinite()) {
+      pairs.emplace_back(e, reference[paired[i]].pose);
     } else {
       ++r.skipped;
     }

@@ -35,6 +35,18 @@ struct TimedPose {
 // is within max_dt_s.
 const TimedPose* NearestInTime(const std::vector<TimedPose>& poses, double t, double max_dt_s);
 
+// For each pose of `estimate`, the index in `reference` of its pair (-1: none
+// within max_dt_s); both sorted by stamp, poses on one stamp in the order
+// they were recorded. The pose nearest in time, except where stamps repeat:
+// when the estimate has k poses on one stamp and the reference k poses on
+// that same stamp, they pair in order, the first with the first. (Logs whose
+// stamps are printed too coarsely, 1.13486e+09, hold hundreds of scans on
+// one stamp; nearest in time paired them all with the first of them.) Runs
+// of different lengths on one stamp cannot be told apart that way and pair
+// nearest in time as before.
+std::vector<int> PairInTime(const std::vector<TimedPose>& estimate, const std::vector<TimedPose>& reference,
+                            double max_dt_s);
+
 std::string FormatTrajectory(const std::vector<TimedPose>& poses);
 // Errors name the file and line: missing or newer version, bad numbers,
 // decreasing stamps.
@@ -64,8 +76,8 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          double max_dt_s = 0.05);
 
 // Absolute trajectory error against a reference trajectory (a corrected log's
-// poses, say): each estimated pose is paired with the reference pose nearest
-// in time (within max_dt), the estimate's frame M is aligned to the
+// poses, say): each estimated pose is paired with a reference pose by
+// PairInTime (nearest in time, within max_dt; in order on repeated stamps), the estimate's frame M is aligned to the
 // reference's frame R by the rigid motion X_RM that minimises the summed
 // squared position error (closed form: the rotation from the centred points'
 // summed dot and cross products, then the translation between the centroids;

@@ -119,5 +119,24 @@ TEST(AbsoluteTrajectory, SkipsPosesWithoutAReferenceAndRefusesTooFew) {
   EXPECT_FALSE(EvaluateAbsoluteTrajectory(est, still).ok());
 }
 
+// A coarsely stamped log (1.13486e+09 for hundreds of scans): poses on one
+// stamp pair in order when the estimate and the reference hold as many on
+// it; nearest in time paired them all with the first.
+TEST(AbsoluteTrajectory, PosesOnOneStampPairInOrder) {
+  std::vector<TimedPose> ref = Circle(12);
+  for (size_t k = 0; k < ref.size(); ++k) ref[k].stamp_s = k < 2 ? 0.0 : k < 9 ? 10.0 : 20.0;
+  EXPECT_EQ(PairInTime(ref, ref, 0.05), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}));
+  auto e = EvaluateAbsoluteTrajectory(ref, ref);
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->poses, 12);
+  EXPECT_LT(e->rmse_m, 1e-9);
+  // Runs of different lengths on a stamp cannot be paired in order: nearest
+  // in time (the run's first), and a stamp the reference lacks: none.
+  std::vector<TimedPose> est = ref;
+  est.erase(est.begin() + 4);  // 6 on stamp 10 against the reference's 7
+  est.back().stamp_s = 30.0;
+  EXPECT_EQ(PairInTime(est, ref, 0.05), (std::vector<int>{0, 1, 2, 2, 2, 2, 2, 2, 9, 9, -1}));
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
