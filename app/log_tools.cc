@@ -9,10 +9,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "app/progress.h"
 #include "robot/carmen_log.h"
+#include "robot/file_io.h"
 #include "robot/log_replay.h"
 
 namespace omnimerge::app {
@@ -98,14 +98,13 @@ Status ReplayAll(Robot& robot, SensorSink& sink) {
 }
 
 Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return NotFound("cannot read reference trajectory '" + path + "'");
+  Result<TextLines> in = TextLines::Open(path);
+  if (!in.ok()) return NotFound("cannot read reference trajectory '" + path + "'");
   std::string first;
-  std::getline(in, first);
+  in->Next(&first);
   if (first.rfind("# omnimerge-trajectory", 0) == 0) {
-    std::ostringstream text;
-    text << first << "\n" << in.rdbuf();
-    return nav::ParseTrajectory(text.str(), path);
+    OM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
+    return nav::ParseTrajectory(text, path);
   }
   // A corrected log's ODOM lines are not its corrected poses (zeros in most;
   // in the corrected Intel log another trajectory, at the laser lines'

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <optional>
 #include <sstream>
 
 #include "robot/differential_drive.h"
+#include "robot/file_io.h"
 
 namespace omnimerge {
 namespace {
@@ -223,13 +223,13 @@ Status CarmenReadOptions::Validate() const {
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options) {
   OM_RETURN_IF_ERROR(options.Validate());
-  std::ifstream in(path);
-  if (!in) return NotFound("cannot open CARMEN log '" + path + "'");
+  Result<TextLines> in = TextLines::Open(path);
+  if (!in.ok()) return NotFound("cannot open CARMEN log '" + path + "'");
   CarmenLog log;
   LogParams params;
   std::vector<Stamped> items;
   std::string line;
-  while (std::getline(in, line)) {
+  while (in->Next(&line)) {
     ++log.lines;
     if (line.empty() || line[0] == '#') continue;
     Tokens t(line);
@@ -272,7 +272,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       items.push_back({{options.laser_id, std::move(*p.scan)}, laser_kind, t.nonfinite_ranges(), log.lines});
     }
   }
-  if (in.bad()) return IoError("read error in CARMEN log '" + path + "'");
+  OM_RETURN_IF_ERROR(in->status());
   // One kind of laser line only: the others repeat the same scans.
   int64_t per_kind[kLaserKinds] = {};
   for (const Stamped& s : items) {

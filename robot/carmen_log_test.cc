@@ -6,6 +6,8 @@
 #include <fstream>
 #include <numbers>
 
+#include "robot/file_io.h"
+
 namespace omnimerge {
 namespace {
 
@@ -263,6 +265,31 @@ TEST(CarmenLog, ReadsMitCsailLog) {
   for (size_t i = 1; i < log->records.size(); ++i) {
     ASSERT_LE(log->records[i - 1].stamp(), log->records[i].stamp());
   }
+}
+
+// The corrected logs in shared/data come gzip-compressed, as Radish's do:
+// read as they are, they give the records of their unpacked text.
+TEST(CarmenLog, ReadsAGzipCompressedLogAsItsUnpackedText) {
+  const std::string gz = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/corrected/aces-corrected.log.gz";
+  auto text = ReadTextFile(gz);
+  ASSERT_TRUE(text.ok()) << text.status().message();
+  const std::string plain = Write("omnimerge_aces_unpacked.clf", *text);
+  auto packed = ReadCarmenLog(gz);
+  auto unpacked = ReadCarmenLog(plain);
+  ASSERT_TRUE(packed.ok()) << packed.status().message();
+  ASSERT_TRUE(unpacked.ok());
+  EXPECT_GT(packed->scans, 400);
+  EXPECT_EQ(packed->scans, unpacked->scans);
+  EXPECT_EQ(packed->lines, unpacked->lines);
+  ASSERT_EQ(packed->records.size(), unpacked->records.size());
+  for (size_t i = 0; i < packed->records.size(); ++i) {
+    ASSERT_EQ(packed->records[i].stamp(), unpacked->records[i].stamp()) << i;
+    const auto* a = std::get_if<LaserScan>(&packed->records[i].data);
+    const auto* b = std::get_if<LaserScan>(&unpacked->records[i].data);
+    ASSERT_EQ(a == nullptr, b == nullptr) << i;
+    if (a) EXPECT_EQ(a->ranges, b->ranges) << i;
+  }
+  std::filesystem::remove(plain);
 }
 
 TEST(CarmenLog, MissingFileIsAClearError) {

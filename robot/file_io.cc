@@ -4,7 +4,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <array>
+#include <zlib.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -13,16 +15,6 @@
 namespace omnimerge {
 namespace {
 
-std::array<uint32_t, 256> MakeCrcTable() {
-  std::array<uint32_t, 256> table{};
-  for (uint32_t i = 0; i < 256; ++i) {
-    uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
-
 std::string Errno(const std::string& what, const std::string& path) {
   return what + " '" + path + "': " + std::strerror(errno);
 }
@@ -30,10 +22,14 @@ std::string Errno(const std::string& what, const std::string& path) {
 }  // namespace
 
 uint32_t Crc32(std::span<const uint8_t> bytes, uint32_t crc) {
-  static const std::array<uint32_t, 256> kTable = MakeCrcTable();
-  crc = ~crc;
-  for (uint8_t b : bytes) crc = kTable[(crc ^ b) & 0xFF] ^ (crc >> 8);
-  return ~crc;
+  // zlib's crc32 takes a uInt length: long spans in pieces.
+  uLong c = crc;
+  for (size_t done = 0; done < bytes.size();) {
+    const size_t n = std::min<size_t>(bytes.size() - done, 1u << 30);
+    c = crc32(c, bytes.data() + done, static_cast<uInt>(n));
+    done += n;
+  }
+  return static_cast<uint32_t>(c);
 }
 
 Status WriteFileAtomically(const std::string& path, std::span<const uint8_t> bytes) {
@@ -88,6 +84,59 @@ Result<std::vector<uint8_t>> ReadFileBytes(const std::string& path) {
                              std::istreambuf_iterator<char>());
   if (in.bad()) return IoError(Errno("cannot read", path));
   return bytes;
+}
+
+
+void TextLines::Closer::operator()(gzFile_s* f) const { gzclose(f); }
+
+TextLines::TextLines(gzFile_s* f, std::string path) : file_(f), path_(std::move(path)) {
+  compressed_ = gzdirect(f) == 0;
+}
+
+Result<TextLines> TextLines::Open(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return NotFound("cannot open '" + path + "': no such file");
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (!f) return NotFound(Errno("cannot open", path));
+  gzbuffer(f, 1 << 17);
+  return TextLines(f, path);
+}
+
+bool TextLines::Next(std::string* line) {
+  line->clear();
+  if (!status_.ok() || !file_) return false;
+  char buf[1 << 14];
+  bool got = false;
+  while (gzgets(file_.get(), buf, sizeof(buf))) {
+    got = true;
+    const size_t n = std::strlen(buf);
+    if (n > 0 && buf[n - 1] == '\n') {
+      line->append(buf, n - 1);
+      ++line_number_;
+      return true;
+    }
+    line->append(buf, n);
+  }
+  int err = Z_OK;
+  const char* why = gzerror(file_.get(), &err);
+  if (err != Z_OK) {
+    status_ = DataLoss(path_ + ":" + std::to_string(line_number_ + 1) + ": " +
+                       (err == Z_ERRNO ? std::string(std::strerror(errno)) : std::string(why)) +
+                       (compressed_ ? " (gzip stream corrupt or cut short)" : ""));
+    return false;
+  }
+  if (got) ++line_number_;  // a last line without '\n'
+  return got;
+}
+
+Result<std::string> ReadTextFile(const std::string& path) {
+  OM_ASSIGN_OR_RETURN(TextLines lines, TextLines::Open(path));
+  std::string text, line;
+  while (lines.Next(&line)) {
+    text += line;
+    text += '\n';
+  }
+  OM_RETURN_IF_ERROR(lines.status());
+  return text;
 }
 
 }  // namespace omnimerge

@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -27,6 +26,7 @@
 #include "nav/slam/pose_graph.h"
 #include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
+#include "robot/file_io.h"
 
 namespace omnimerge::nav {
 namespace {
@@ -53,12 +53,11 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
                            ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" + name + "-" +
                            std::to_string(seed) + "-x" + std::to_string(noise_scale) + "-b" +
                            std::to_string(turn_per_m_rad);
-  const std::string plain = stem + "-corrected.clf";
   p.log = stem + "-noisy.clf";
   p.remove_log = std::shared_ptr<void>(nullptr, [log = p.log](void*) { std::remove(log.c_str()); });
-  const std::string cmd = "gzip -dc '" + CorrectedLog(name) + "' > '" + plain + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  std::ifstream in(plain);
+  const Result<std::string> corrected = ReadTextFile(CorrectedLog(name));  // gzip-compressed
+  EXPECT_TRUE(corrected.ok()) << corrected.status().message();
+  std::istringstream in(corrected.ok() ? *corrected : "");
   std::ofstream out(p.log);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> N(0, 1);
@@ -120,8 +119,6 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
   // stamped before the line above them).
   std::stable_sort(p.corrected.begin(), p.corrected.end(),
                    [](const TimedPose& a, const TimedPose& b) { return a.stamp_s < b.stamp_s; });
-  in.close();
-  std::remove(plain.c_str());
   return p;
 }
 

@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <numbers>
 #include <sstream>
+
+#include "robot/file_io.h"
 
 namespace omnimerge::nav {
 
@@ -58,13 +59,12 @@ Result<std::vector<TimedPose>> ParseTrajectory(const std::string& text, const st
 }
 
 Result<std::vector<Relation>> ReadRelations(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound("cannot read relations file '" + path + "'");
+  Result<TextLines> in = TextLines::Open(path);
+  if (!in.ok()) return NotFound("cannot read relations file '" + path + "'");
   std::vector<Relation> out;
   std::string line;
-  int no = 0;
-  while (std::getline(in, line)) {
-    ++no;
+  while (in->Next(&line)) {
+    const int64_t no = in->line_number();
     if (line.empty() || line[0] == '#') continue;
     std::istringstream ls(line);
     Relation r;
@@ -76,6 +76,7 @@ Result<std::vector<Relation>> ReadRelations(const std::string& path) {
     r.delta.theta = NormalizeAngle(r.delta.theta);
     out.push_back(r);
   }
+  OM_RETURN_IF_ERROR(in->status());
   if (out.empty()) return DataLoss(path + ": no relations");
   return out;
 }
