@@ -51,9 +51,9 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
                  "read in file order; the relations metric cannot tell them apart (the trajectory error "
                  "pairs them in order against a reference with as many on each stamp)", carmen_path, carmen.repeated_scan_stamps, carmen.scans);
   }
-  if (carmen.rear_scans_ignored > 0) {
-    spdlog::warn("{}: {} RLASER lines (a rear laser) were not read: the front laser only "
-                 "(robot/carmen_log.h says why)", carmen_path, carmen.rear_scans_ignored);
+  if (carmen.other_laser_scans_ignored > 0) {
+    spdlog::warn("{}: {} lines of other lasers (RLASER, RAWLASER2-4, ROBOTLASER2) were not read: the front "
+                 "laser only (robot/carmen_log.h says why)", carmen_path, carmen.other_laser_scans_ignored);
   }
   return writer.records_written();
 }

@@ -249,8 +249,9 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     } else if (type == "ODOM") {
       if (!options.odom_lines) continue;
       ParseOdom(t, &p);
-    } else if (type == "RLASER") {
-      ++log.rear_scans_ignored;
+    } else if (type == "RLASER" || type == "RAWLASER2" || type == "ROBOTLASER2" || type == "RAWLASER3" ||
+               type == "RAWLASER4") {
+      ++log.other_laser_scans_ignored;
       continue;
     } else if (type == "PARAM") {
       ParseParam(t, &params);

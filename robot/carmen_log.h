@@ -18,7 +18,9 @@
 // RAWLASER1 and ROBOTLASER1 (converted logs add FLASER). When a log holds more
 // than one of these kinds, only one is read (ROBOTLASER1, else FLASER, else
 // RAWLASER1) so that no scan is used twice; the others are counted.
-// The front laser only: RLASER lines (a rear laser) are counted, not read.
+// The front laser only: the rear laser's lines (RLASER, RAWLASER2,
+// ROBOTLASER2) and those of CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4)
+// are counted, not read.
 // Their mounting cannot be told from a corrected log, whose lines repeat one
 // pose in both pose fields (a rear laser read as mounted at the base, facing
 // forward, would spoil every scan it is combined with).
@@ -83,7 +85,7 @@ struct CarmenLog {
   int64_t odometry = 0;
   std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
   int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
-  int64_t rear_scans_ignored = 0;       // RLASER lines (not read, see above)
+  int64_t other_laser_scans_ignored = 0;  // RLASER, RAWLASER2-4, ROBOTLASER2 lines (not read, see above)
   int64_t nonfinite_ranges = 0;         // "nan" / "inf" range readings, read as no return
   std::string first_nonfinite_range;    // "path:line" of the first of them
   int64_t repeated_scan_stamps = 0;     // scans stamped like the scan before them

@@ -157,15 +157,17 @@ TEST(CarmenLog, FlaserResolutionParamAppliesToTheLinesAfterIt) {
   EXPECT_NE(log->problems[0].find(":4: PARAM"), std::string::npos) << log->problems[0];
 }
 
-TEST(CarmenLog, RearLaserLinesAreCountedNotRead) {
+TEST(CarmenLog, LinesOfTheOtherLasersAreCountedNotRead) {
   const std::string path = Write("omnimerge_carmen_rear.clf",
       "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 h 1.0\n"
-      "RLASER 3 2 2 2 0 0 3.1415926 0 0 0 1.01 h 1.01\n");
+      "RLASER 3 2 2 2 0 0 3.1415926 0 0 0 1.01 h 1.01\n"
+      "RAWLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 1.02 h 1.02\n"
+      "ROBOTLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 0 0 3.14 0 0 3.14 0 0 0.5 0.5 0 1.03 h 1.03\n");
   auto log = ReadCarmenLog(path);
   ASSERT_TRUE(log.ok()) << log.status().message();
   EXPECT_EQ(log->scans, 1);
   EXPECT_EQ(log->odometry, 1);
-  EXPECT_EQ(log->rear_scans_ignored, 1);
+  EXPECT_EQ(log->other_laser_scans_ignored, 3);
   EXPECT_TRUE(log->problems.empty());
 }
 
@@ -287,7 +289,9 @@ TEST(CarmenLog, ReadsAGzipCompressedLogAsItsUnpackedText) {
     const auto* a = std::get_if<LaserScan>(&packed->records[i].data);
     const auto* b = std::get_if<LaserScan>(&unpacked->records[i].data);
     ASSERT_EQ(a == nullptr, b == nullptr) << i;
-    if (a) EXPECT_EQ(a->ranges, b->ranges) << i;
+    if (a) {
+      EXPECT_EQ(a->ranges, b->ranges) << i;
+    }
   }
   std::filesystem::remove(plain);
 }
