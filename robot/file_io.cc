@@ -86,7 +86,6 @@ Result<std::vector<uint8_t>> ReadFileBytes(const std::string& path) {
   return bytes;
 }
 
-
 void TextLines::Closer::operator()(gzFile_s* f) const { gzclose(f); }
 
 TextLines::TextLines(gzFile_s* f, std::string path) : file_(f), path_(std::move(path)) {
