@@ -116,10 +116,11 @@ bool TextLines::Next(std::string* line) {
     line->append(buf, n);
   }
   int err = Z_OK;
-  const char* why = gzerror(file_.get(), &err);
+  std::string why = gzerror(file_.get(), &err);
   if (err != Z_OK) {
-    status_ = DataLoss(path_ + ":" + std::to_string(line_number_ + 1) + ": " +
-                       (err == Z_ERRNO ? std::string(std::strerror(errno)) : std::string(why)) +
+    if (err == Z_ERRNO) why = std::strerror(errno);
+    if (why.rfind(path_ + ": ", 0) == 0) why.erase(0, path_.size() + 2);  // zlib names the file too
+    status_ = DataLoss(path_ + ":" + std::to_string(line_number_ + 1) + ": " + why +
                        (compressed_ ? " (gzip stream corrupt or cut short)" : ""));
     return false;
   }

@@ -71,7 +71,9 @@ TEST(TextLines, ACutShortGzipFileIsAnErrorNamingTheFileNotAShorterLog) {
   EXPECT_LT(read.size(), 20000u);
   ASSERT_FALSE(lines->status().ok());
   EXPECT_EQ(lines->status().code(), StatusCode::kDataLoss);
-  EXPECT_NE(lines->status().message().find(cut), std::string::npos) << lines->status().message();
+  const std::string& why = lines->status().message();
+  ASSERT_NE(why.find(cut), std::string::npos) << why;
+  EXPECT_EQ(why.find(cut, why.find(cut) + 1), std::string::npos) << why;  // named once (zlib names it too)
   EXPECT_FALSE(ReadTextFile(cut).ok());
   // A corrupt byte in the middle: the CRC or the stream says so.
   auto corrupt = ReadFileBytes(whole);
