@@ -374,6 +374,7 @@ Status RunRelations(const SlamArgs& a) {
                          {{"relations_file", a.relations},
                           {"relations", e.relations},
                           {"skipped", e.skipped},
+                          {"ambiguous", e.ambiguous},
                           {"translational_error_mean", e.translational_error_mean},
                           {"translational_error_std", e.translational_error_std},
                           {"rotational_error_mean_deg", e.rotational_error_mean_deg},

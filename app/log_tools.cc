@@ -48,8 +48,8 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
   }
   if (carmen.repeated_scan_stamps > 0) {
     spdlog::warn("{}: {} of {} scans have the stamp of the scan before them (stamps printed too coarsely?): "
-                 "read in file order; the relations metric cannot tell them apart (the trajectory error "
-                 "pairs them in order against a reference with as many on each stamp)",
+                 "read in file order; relations on those stamps are ambiguous and not evaluated (the "
+                 "trajectory error pairs them in order against a reference with as many on each stamp)",
                  carmen_path, carmen.repeated_scan_stamps, carmen.scans);
   }
   if (carmen.other_laser_scans_ignored > 0) {

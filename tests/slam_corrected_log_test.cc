@@ -40,6 +40,7 @@ struct Prepared {
   std::vector<Relation> relations;
   std::vector<Relation> loops;      // the pairs minutes apart
   std::vector<TimedPose> corrected; // the corrected poses (the absolute reference)
+  bool repeated_stamps = false;     // scans share stamps: the relations cannot be evaluated (ambiguous)
   std::shared_ptr<void> remove_log; // removes `log` when the last copy goes
 };
 
@@ -119,6 +120,9 @@ Prepared Prepare(const std::string& name, uint64_t seed, double noise_scale = 1.
   // stamped before the line above them).
   std::stable_sort(p.corrected.begin(), p.corrected.end(),
                    [](const TimedPose& a, const TimedPose& b) { return a.stamp_s < b.stamp_s; });
+  for (size_t i = 1; i < p.corrected.size(); ++i) {
+    p.repeated_stamps = p.repeated_stamps || p.corrected[i - 1].stamp_s == p.corrected[i].stamp_s;
+  }
   return p;
 }
 
@@ -169,8 +173,9 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
       RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter,
              /*settling=*/graph_options.steps.psm.settle_steps > 0, graph_options.steps.sparse_max_residual_m);
   if (!slam) return e;
+  // On repeated stamps the relations are ambiguous (trajectory.h): not evaluated.
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
-  EXPECT_TRUE(ekf.ok());
+  EXPECT_TRUE(ekf.ok() || p.repeated_stamps);
   if (ekf.ok()) e.ekf = *ekf;
   PoseGraphOptions go = graph_options;
   if (!sparse_steps) go.steps.sparse_min_points = 0;
@@ -180,12 +185,19 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
   auto all = EvaluateRelations(g->poses, p.relations);
   auto loops = EvaluateRelations(g->poses, p.loops);
   auto absolute = EvaluateAbsoluteTrajectory(g->poses, p.corrected);
-  EXPECT_TRUE(all.ok() && loops.ok() && absolute.ok());
-  if (!all.ok() || !loops.ok() || !absolute.ok()) return e;
+  EXPECT_TRUE((all.ok() && loops.ok()) || p.repeated_stamps);
+  EXPECT_TRUE(absolute.ok());
+  if (!absolute.ok()) return e;
+  if (all.ok() && loops.ok()) {
+    e.all = *all;
+    e.loops = *loops;
+  } else if (!p.repeated_stamps) {
+    return e;
+  }
   std::printf("ekf: all %.4f m; graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d); absolute %.3f m rms, "
               "%.3f m max\n",
-              e.ekf.translational_error_mean, all->translational_error_mean, all->translational_error_std,
-              all->rotational_error_mean_deg, loops->translational_error_mean, loops->relations, absolute->rmse_m,
+              e.ekf.translational_error_mean, e.all.translational_error_mean, e.all.translational_error_std,
+              e.all.rotational_error_mean_deg, e.loops.translational_error_mean, e.loops.relations, absolute->rmse_m,
               absolute->max_m);
   auto c = CompareWithReference(*slam, g->poses, p.corrected);
   EXPECT_TRUE(c.ok()) << c.status().message();
@@ -198,8 +210,6 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
   e.consistency = mine;
   e.corrected_consistency = corrected;
   e.absolute = *absolute;
-  e.all = *all;
-  e.loops = *loops;
   e.graph = std::move(*g);
   return e;
 }
@@ -271,7 +281,7 @@ TEST(SlamCorrectedLog, TheCoarselyStampedCsailLogIsMappedAndScoredScanByScan) {
   // Scored on the corrected poses' pairs (none could be paired before): the
   // scans agree better at the graph's poses, 0.015 against 0.022 m (loop
   // pairs 0.022 against 0.036 m). The relations metric, which pairs by
-  // stamp alone, cannot be read on this log.
+  // stamp alone, cannot be read on this log: its relations are ambiguous.
   EXPECT_GT(e.consistency.loop_pairs, 0);
   EXPECT_LT(e.consistency.mean_median_m, e.corrected_consistency.mean_median_m);
   EXPECT_LT(e.consistency.loop_mean_median_m, e.corrected_consistency.loop_mean_median_m);

@@ -117,6 +117,16 @@ std::vector<int> PairInTime(const std::vector<TimedPose>& estimate, const std::v
   return pair;
 }
 
+namespace {
+
+// Whether another pose of `poses` (sorted by stamp) has p's stamp.
+bool SharedStamp(const std::vector<TimedPose>& poses, const TimedPose& p) {
+  const size_t k = &p - poses.data();
+  return (k > 0 && poses[k - 1].stamp_s == p.stamp_s) || (k + 1 < poses.size() && poses[k + 1].stamp_s == p.stamp_s);
+}
+
+}  // namespace
+
 Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s) {
@@ -130,6 +140,10 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
       ++r.skipped;
       continue;
     }
+    if (SharedStamp(poses, *a) || SharedStamp(poses, *b)) {
+      ++r.ambiguous;
+      continue;
+    }
     const Pose2 d = a->pose.Between(b->pose);
     const Pose2 e = rel.delta.Between(d);
     et.push_back(std::hypot(e.x, e.y));
@@ -137,7 +151,10 @@ Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
   }
   if (et.empty()) {
     return InvalidArgument("no relation has trajectory poses within " + std::to_string(max_dt_s) +
-                           " s of both its stamps");
+                           " s of both its stamps" +
+                           (r.ambiguous > 0 ? " that no other pose shares (" + std::to_string(r.ambiguous) +
+                                                  " relations fall on repeated stamps)"
+                                            : std::string()));
   }
   auto mean_std = [](const std::vector<double>& v, double* m, double* s) {
     double sum = 0, sq = 0;

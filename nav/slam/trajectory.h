@@ -62,6 +62,8 @@ Result<std::vector<Relation>> ReadRelations(const std::string& path);
 struct RelationsError {
   int relations = 0;   // evaluated
   int skipped = 0;     // no trajectory pose within max_dt of t1 or t2
+  int ambiguous = 0;   // t1 or t2 on a stamp several poses share (a coarsely stamped log): which of
+                       // them the relation means cannot be told, so it is not evaluated
   double translational_error_mean = 0;  // m
   double translational_error_std = 0;   // m
   double rotational_error_mean_deg = 0; // deg
@@ -70,7 +72,8 @@ struct RelationsError {
   double translational_error_sq_mean = 0;  // m^2 (the paper's squared form)
 };
 
-// `poses` sorted by stamp. Errors: no relation could be evaluated.
+// `poses` sorted by stamp. Errors: no relation could be evaluated (each was
+// skipped or ambiguous).
 Result<RelationsError> EvaluateRelations(const std::vector<TimedPose>& poses,
                                          const std::vector<Relation>& relations,
                                          double max_dt_s = 0.05);

@@ -138,5 +138,24 @@ TEST(AbsoluteTrajectory, PosesOnOneStampPairInOrder) {
   EXPECT_EQ(PairInTime(est, ref, 0.05), (std::vector<int>{0, 1, 2, 2, 2, 2, 2, 2, 9, 9, -1}));
 }
 
+// Relations between poses on a stamp several of them share cannot say which
+// pose they mean: counted as ambiguous, not evaluated (nearest in time took
+// the first of them and made up an error).
+TEST(Relations, ARelationOnARepeatedStampIsAmbiguousNotEvaluated) {
+  std::vector<TimedPose> poses = Circle(12);
+  for (size_t k = 4; k < 8; ++k) poses[k].stamp_s = 0.4;  // four scans on one stamp
+  const std::vector<Relation> rel = {{0.0, 0.1, poses[0].pose.Between(poses[1].pose)},
+                                     {0.3, 0.4, poses[3].pose.Between(poses[4].pose)},
+                                     {0.8, 1.1, poses[8].pose.Between(poses[11].pose)}};
+  auto e = EvaluateRelations(poses, rel);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  EXPECT_EQ(e->relations, 2);
+  EXPECT_EQ(e->ambiguous, 1);
+  EXPECT_LT(e->translational_error_max, 1e-9);
+  auto none = EvaluateRelations(poses, {rel[1]});
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("repeated stamps"), std::string::npos) << none.status().message();
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
