@@ -185,14 +185,13 @@ Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, b
   auto all = EvaluateRelations(g->poses, p.relations);
   auto loops = EvaluateRelations(g->poses, p.loops);
   auto absolute = EvaluateAbsoluteTrajectory(g->poses, p.corrected);
-  EXPECT_TRUE((all.ok() && loops.ok()) || p.repeated_stamps);
+  const bool relations = all.ok() && loops.ok();
+  EXPECT_TRUE(relations || p.repeated_stamps);
   EXPECT_TRUE(absolute.ok());
-  if (!absolute.ok()) return e;
-  if (all.ok() && loops.ok()) {
+  if (!absolute.ok() || (!relations && !p.repeated_stamps)) return e;
+  if (relations) {
     e.all = *all;
     e.loops = *loops;
-  } else if (!p.repeated_stamps) {
-    return e;
   }
   std::printf("ekf: all %.4f m; graph: all %.4f +- %.4f m, %.3f deg; loops %.4f m (%d); absolute %.3f m rms, "
               "%.3f m max\n",
@@ -271,6 +270,7 @@ TEST(SlamCorrectedLog, TheCoarselyStampedCsailLogIsMappedAndScoredScanByScan) {
   // scans in order (16.8 m rms over draws 1-5 when it paired every pose of a
   // stamp with the first).
   const Prepared p = Prepare("csail", 1);
+  ASSERT_TRUE(p.repeated_stamps);
   const Errors e = RunGraph(p);
   EXPECT_EQ(e.absolute.poses, static_cast<int>(p.corrected.size()));
   EXPECT_EQ(e.absolute.skipped, 0);
