@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -103,9 +104,24 @@ Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& p
   if (!in.ok()) return NotFound("cannot read reference trajectory '" + path + "'");
   std::string first;
   in->Next(&first);
+  const auto blank_or_comment = [](const std::string& l) {
+    const size_t k = l.find_first_not_of(" \t\r");
+    return k == std::string::npos || l[k] == '#';
+  };
+  std::string data = first;  // the first line that is neither blank nor a comment ("" at the end)
+  while (blank_or_comment(data) && in->Next(&data)) {
+  }
   if (first.rfind("# omnimerge-trajectory", 0) == 0) {
     OM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
     return nav::ParseTrajectory(text, path);
+  }
+  // Another tool's ground truth: numbers from the first column on (a CARMEN
+  // line starts with its message name).
+  const size_t start = data.find_first_not_of(" \t");
+  if (start != std::string::npos && (std::isdigit(static_cast<unsigned char>(data[start])) || data[start] == '-' ||
+                                     data[start] == '+' || data[start] == '.')) {
+    OM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
+    return nav::ParsePlainTrajectory(text, path);
   }
   // A corrected log's ODOM lines are not its corrected poses (zeros in most;
   // in the corrected Intel log another trajectory, at the laser lines'

@@ -17,7 +17,9 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
 // Spins `robot` to its end, showing progress on a terminal.
 Status ReplayAll(Robot& robot, SensorSink& sink);
 // A reference trajectory: an omnimerge trajectory file (docs/slam.md,
-// "Formats"), or else a CARMEN log, whose laser lines' odometry poses are
+// "Formats"), another tool's ground truth ("stamp x y theta" or TUM "stamp
+// x y z qx qy qz qw" lines: nav::ParsePlainTrajectory), or else a CARMEN
+// log, whose laser lines' odometry poses are
 // taken (a corrected log's poses; its ODOM lines are not, corrected logs
 // write them as zeros). Sorted by stamp. Errors name the file.
 Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path);

@@ -134,6 +134,13 @@ TEST(ReadReferenceTrajectory, TakesTheLaserLinesPosesOrATrajectoryFile) {
   const std::string empty = testing::TempDir() + "/reference-empty.clf";
   std::ofstream(empty) << "PARAM robot_name pioneer\n";
   EXPECT_FALSE(ReadReferenceTrajectory(empty).ok());
+  // Another tool's ground truth, after a comment: its poses, not a CARMEN log.
+  const std::string plain = testing::TempDir() + "/reference-gt.txt";
+  std::ofstream(plain) << "# stamp x y theta\n1.2 1.0 0.25 0.1\n1.0 0.0 0.25 0.1\n1.1 0.5 0.25 0.1\n";
+  auto gt = ReadReferenceTrajectory(plain);
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  ASSERT_EQ(gt->size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR((*gt)[k].pose.x, 0.5 * k, 1e-9);
 }
 
 }  // namespace

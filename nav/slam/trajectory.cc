@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <sstream>
 
@@ -55,6 +56,49 @@ Result<std::vector<TimedPose>> ParseTrajectory(const std::string& text, const st
     out.push_back(p);
   }
   if (!have_version) return DataLoss(src + ": missing '# omnimerge-trajectory 1' header");
+  return out;
+}
+
+Result<std::vector<TimedPose>> ParsePlainTrajectory(const std::string& text, const std::string& src) {
+  std::istringstream in(text);
+  std::string line;
+  int no = 0;
+  size_t columns = 0;
+  std::vector<TimedPose> out;
+  while (std::getline(in, line)) {
+    ++no;
+    const std::string where = src + ":" + std::to_string(no) + ": ";
+    std::istringstream ls(line);
+    std::vector<double> v;
+    std::string word;
+    while (ls >> word) {
+      if (v.empty() && word[0] == '#') break;
+      char* end = nullptr;
+      const double d = std::strtod(word.c_str(), &end);
+      if (end == word.c_str() || *end != '\0' || !std::isfinite(d)) {
+        return DataLoss(where + "'" + word + "' is not a finite number");
+      }
+      v.push_back(d);
+    }
+    if (v.empty()) continue;
+    if (columns == 0) columns = v.size();
+    if ((v.size() != 4 && v.size() != 8) || v.size() != columns) {
+      return DataLoss(where + std::to_string(v.size()) + " columns; expected 'stamp_s x_m y_m theta_rad' (4) or " +
+                      "'stamp_s x y z qx qy qz qw' (8) on every line" +
+                      (columns != v.size() ? " (the first pose has " + std::to_string(columns) + ")" : ""));
+    }
+    TimedPose p{v[0], {v[1], v[2], 0}};
+    if (columns == 4) {
+      p.pose.theta = NormalizeAngle(v[3]);
+    } else {
+      const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
+      if (!(qx * qx + qy * qy + qz * qz + qw * qw > 1e-12)) return DataLoss(where + "zero quaternion");
+      p.pose.theta = std::atan2(2 * (qw * qz + qx * qy), qw * qw + qx * qx - qy * qy - qz * qz);
+    }
+    out.push_back(p);
+  }
+  if (out.empty()) return DataLoss(src + ": no pose");
+  std::stable_sort(out.begin(), out.end(), [](const TimedPose& a, const TimedPose& b) { return a.stamp_s < b.stamp_s; });
   return out;
 }
 

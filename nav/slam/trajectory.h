@@ -52,6 +52,17 @@ std::string FormatTrajectory(const std::vector<TimedPose>& poses);
 // decreasing stamps.
 Result<std::vector<TimedPose>> ParseTrajectory(const std::string& text, const std::string& source);
 
+// A ground-truth trajectory from another tool, one pose per line, '#' lines
+// and blank lines ignored, every line with the same number of columns:
+//   stamp_s x_m y_m theta_rad                       (4 columns, a 2D pose)
+//   stamp_s x_m y_m z_m qx qy qz qw                 (8 columns, the TUM RGB-D format)
+// The TUM pose is read as its projection on the plane: x, y and the yaw of
+// the quaternion (z about the vertical; the quaternion need not be unit
+// length, it is normalised). Stable-sorted by stamp. Errors name the file
+// and line: another column count, a field that is not a finite number, a
+// zero quaternion, no pose at all.
+Result<std::vector<TimedPose>> ParsePlainTrajectory(const std::string& text, const std::string& source);
+
 struct Relation {
   double t1 = 0, t2 = 0;  // s
   Pose2 delta;            // X_{t1 t2}

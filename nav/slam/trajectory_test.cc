@@ -157,5 +157,32 @@ TEST(Relations, ARelationOnARepeatedStampIsAmbiguousNotEvaluated) {
   EXPECT_NE(none.status().message().find("repeated stamps"), std::string::npos) << none.status().message();
 }
 
+// Another tool's ground truth: "t x y theta", or TUM's "t x y z qx qy qz qw"
+// read as x, y and the quaternion's yaw (here 0.7 rad about z, scaled by 2:
+// no unit length needed); sorted by stamp, comments and blank lines skipped.
+TEST(PlainTrajectory, ReadsTwoDimensionalAndTumLinesAndNamesBadLines) {
+  auto plain = ParsePlainTrajectory("# t x y theta\n2.0 1 2 0.5\n\n1.0 0 0 -0.25\n", "gt.txt");
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  ASSERT_EQ(plain->size(), 2u);
+  EXPECT_EQ((*plain)[0].stamp_s, 1.0);
+  EXPECT_EQ((*plain)[1].pose.x, 1.0);
+  EXPECT_EQ((*plain)[1].pose.theta, 0.5);
+  const double a = 0.7, s = 2 * std::sin(a / 2), c = 2 * std::cos(a / 2);
+  auto tum = ParsePlainTrajectory("1.5 3 4 9 0 0 " + std::to_string(s) + " " + std::to_string(c) + "\n", "gt.tum");
+  ASSERT_TRUE(tum.ok()) << tum.status().message();
+  EXPECT_EQ((*tum)[0].pose.x, 3.0);
+  EXPECT_EQ((*tum)[0].pose.y, 4.0);
+  EXPECT_NEAR((*tum)[0].pose.theta, a, 1e-6);
+  for (const std::string& bad : {std::string("1 2 3\n"), std::string("1 2 3 4\n1 2 3 4 5 6 7 8\n"),
+                                 std::string("1 2 nan 4\n"), std::string("1 2 3 x\n"),
+                                 std::string("1 2 3 4 0 0 0 0\n"), std::string("# nothing\n")}) {
+    auto r = ParsePlainTrajectory(bad, "gt.txt");
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_EQ(r.status().message().rfind("gt.txt", 0), 0u) << r.status().message();
+  }
+  auto second = ParsePlainTrajectory("1 2 3 4\n1 2 3 4 5 6 7 8\n", "gt.txt");
+  EXPECT_NE(second.status().message().find("gt.txt:2:"), std::string::npos) << second.status().message();
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
