@@ -102,24 +102,21 @@ Status ReplayAll(Robot& robot, SensorSink& sink) {
 Result<std::vector<nav::TimedPose>> ReadReferenceTrajectory(const std::string& path) {
   Result<TextLines> in = TextLines::Open(path);
   if (!in.ok()) return NotFound("cannot read reference trajectory '" + path + "'");
-  std::string first;
-  in->Next(&first);
-  const auto blank_or_comment = [](const std::string& l) {
-    const size_t k = l.find_first_not_of(" \t\r");
-    return k == std::string::npos || l[k] == '#';
-  };
-  std::string data = first;  // the first line that is neither blank nor a comment ("" at the end)
-  while (blank_or_comment(data) && in->Next(&data)) {
-  }
-  if (first.rfind("# omnimerge-trajectory", 0) == 0) {
+  std::string line;
+  in->Next(&line);
+  if (line.rfind("# omnimerge-trajectory", 0) == 0) {
     OM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
     return nav::ParseTrajectory(text, path);
   }
-  // Another tool's ground truth: numbers from the first column on (a CARMEN
-  // line starts with its message name).
-  const size_t start = data.find_first_not_of(" \t");
-  if (start != std::string::npos && (std::isdigit(static_cast<unsigned char>(data[start])) || data[start] == '-' ||
-                                     data[start] == '+' || data[start] == '.')) {
+  // Another tool's ground truth: its first line that is neither blank nor a
+  // comment starts with a number (a CARMEN line with its message name).
+  const auto first_char = [](const std::string& l) {
+    const size_t k = l.find_first_not_of(" \t\r");
+    return k == std::string::npos ? '\0' : l[k];
+  };
+  char c = first_char(line);
+  while ((c == '\0' || c == '#') && in->Next(&line)) c = first_char(line);
+  if (std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.') {
     OM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
     return nav::ParsePlainTrajectory(text, path);
   }
