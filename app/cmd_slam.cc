@@ -191,7 +191,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
         {"loop_candidates", g.loop_candidates}, {"grid_matches", g.grid_matches},
         {"matches_seen_through", g.matches_seen_through}, {"final_cost", g.final_cost},
         {"place_matches", g.place_matches}, {"place_conflicts", g.place_conflicts},
-        {"place_loops", g.place_loops},
+        {"place_loops", g.place_loops}, {"scans_merged", g.scans_merged},
         {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count()}};
   }
   const auto t2 = std::chrono::steady_clock::now();

@@ -6,14 +6,18 @@
 // local ones within a factor, i.e. the loops are closed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <random>
+#include <variant>
 
 #include "app/log_tools.h"
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/pose_graph.h"
 #include "nav/slam/trajectory.h"
+#include "robot/carmen_log.h"
 
 namespace omnimerge::nav {
 namespace {
@@ -91,6 +95,90 @@ TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   EXPECT_LT(p.loops.translational_error_mean, 2 * p.local.translational_error_mean);
   EXPECT_LT(p.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(g->loop_edges, 0);
+}
+
+// A robot standing still: the log with the robot halted at scan 1000 for
+// `kHalt` scans (2 minutes at 5 Hz), each a copy of that scan with 1 cm of
+// seeded range noise, the odometry where it was, and everything after the
+// halt later by its length. The scans and the odometry both say the robot
+// has not moved, so the halted scans join scan 1000's graph node
+// (`still_merge_m`, pose_graph.h; all but the few whose chained steps pass
+// 1 cm, which start a node of their own). As nodes of their own they were
+// searched for loops against each other: 5.8x the pairs tried on a
+// 2000-scan halt (docs/slam.md, "A robot standing still"); here the loop
+// search tries about as many pairs as without the halt. Every scan still
+// gets its pose, the halted ones where scan 1000 is (PSM's steps on scans
+// with 1 cm noise, chained through at most a few nodes of the halt, each
+// within 1 cm of the one before: 2 cm), and the relations (their stamps
+// moved too) score as without the halt: within 1 mm, a few percent of the
+// 0.027 m the graph scores.
+TEST(SlamMitCsail, ARobotStandingStillIsOneGraphNode) {
+  auto log = ReadCarmenLog(kLog);
+  auto rel = ReadRelations(kRelations);
+  ASSERT_TRUE(log.ok() && rel.ok());
+  constexpr int kHalt = 600, kAt = 1000;
+  constexpr double kScanPeriodS = 0.2;
+  const double halt_s = kHalt * kScanPeriodS;
+  std::vector<LogRecord> halted;
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  int scans = 0;
+  std::optional<Time> halt_stamp;
+  for (const LogRecord& r : log->records) {
+    LogRecord moved = r;
+    if (halt_stamp && r.stamp() > *halt_stamp) {
+      std::visit([&](auto& d) { d.stamp = d.stamp + Duration::FromSeconds(halt_s); }, moved.data);
+    }
+    halted.push_back(moved);
+    const auto* scan = std::get_if<LaserScan>(&r.data);
+    if (!scan || scans++ != kAt) continue;
+    halt_stamp = scan->stamp;
+    for (int k = 1; k <= kHalt; ++k) {
+      LaserScan copy = *scan;
+      copy.stamp = scan->stamp + Duration::FromSeconds(k * kScanPeriodS);
+      for (float& range : copy.ranges) {
+        if (range != LaserScan::kNoReturn) range += noise(rng);
+      }
+      halted.push_back({r.sensor_id, copy});
+    }
+  }
+  ASSERT_TRUE(halt_stamp);
+  std::vector<Relation> moved_rel = *rel;
+  for (Relation& r : moved_rel) {
+    if (r.t1 > halt_stamp->seconds() + 1e-4) r.t1 += halt_s;
+    if (r.t2 > halt_stamp->seconds() + 1e-4) r.t2 += halt_s;
+  }
+  const auto graph = [](const std::vector<LogRecord>& records) -> std::optional<PoseGraphResult> {
+    auto slam = EkfSlam::Create(LaserLogSlamOptions(/*for_pose_graph=*/true));
+    EXPECT_TRUE(slam.ok());
+    if (!slam.ok()) return std::nullopt;
+    for (const LogRecord& r : records) {
+      if (const auto* s = std::get_if<LaserScan>(&r.data)) slam->AddScan(r.sensor_id, *s);
+      if (const auto* o = std::get_if<Odometry>(&r.data)) slam->AddOdometry(*o);
+    }
+    slam->EndOfInput();
+    auto g = OptimizePoseGraph(*slam);
+    EXPECT_TRUE(g.ok()) << g.status().message();
+    if (!g.ok()) return std::nullopt;
+    return std::move(*g);
+  };
+  const std::optional<PoseGraphResult> plain = graph(log->records), still = graph(halted);
+  ASSERT_TRUE(plain && still);
+  ASSERT_EQ(still->poses.size(), plain->poses.size() + kHalt);
+  EXPECT_GE(still->scans_merged, plain->scans_merged + kHalt * 95 / 100);
+  const Pose2& at = still->poses[kAt].pose;
+  double farthest = 0;
+  for (int k = kAt + 1; k <= kAt + kHalt; ++k) {
+    farthest = std::max(farthest, TranslationDistance(still->poses[k].pose, at));
+  }
+  EXPECT_LE(farthest, 2 * PoseGraphOptions{}.still_merge_m);
+  // The loop search as without the halt (a halt of nodes: 20x the pairs).
+  EXPECT_LE(still->loop_candidates, plain->loop_candidates * 11 / 10);
+  const Split a = Evaluate(plain->poses, *rel), b = Evaluate(still->poses, moved_rel);
+  Print("graph", a);
+  Print("graph, halted", b);
+  EXPECT_EQ(b.all.relations, static_cast<int>(rel->size()));
+  EXPECT_NEAR(b.all.translational_error_mean, a.all.translational_error_mean, 0.001);
 }
 
 }  // namespace

@@ -233,6 +233,9 @@ Status PoseGraphOptions::Validate() const {
     return InvalidArgument("pose graph: strides, gaps, rounds and iterations must be positive, threads >= 0");
   }
   if (!(min_gap_path_m >= 0)) return InvalidArgument("pose graph: min_gap_path must be >= 0 m");
+  if (!(still_merge_m >= 0) || !(still_merge_rad >= 0) || !std::isfinite(still_merge_m + still_merge_rad)) {
+    return InvalidArgument("pose graph: still_merge and still_merge_rotation must be finite and >= 0");
+  }
   OM_RETURN_IF_ERROR(place.Validate());
   if (!(place_spacing_m > 0) || !(place_support_path_m > 0)) {
     return InvalidArgument("pose graph: place-search spacing and support path must be > 0");
@@ -721,23 +724,31 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   const auto& nodes = slam.nodes();
   if (nodes.empty()) return FailedPrecondition("pose graph: the SLAM run has no scans");
   const int n = static_cast<int>(nodes.size());
+  // Scan k's graph node and its pose in that node's frame (the chained steps
+  // since it): a scan the scans and the odometry both say has not moved from
+  // its graph node (`still_merge_m`, `still_merge_rad`) joins it (header).
+  std::vector<int> node_of(n, 0);
+  std::vector<Pose2> X_NK(n);
+  std::vector<int> scan_of_node = {0};  // graph node -> its scan
   PoseGraphInput in;
-  for (const ScanNode& s : nodes) {
-    in.stamps_s.push_back(s.stamp.seconds());
-    in.scans.push_back(s.scan ? &*s.scan : nullptr);
-  }
+  in.stamps_s.push_back(nodes[0].stamp.seconds());
+  in.scans.push_back(nodes[0].scan ? &*nodes[0].scan : nullptr);
   // Consecutive steps; the initial poses are the chained steps (the EKF's
   // poses would carry its own mistakes into the start of the optimisation).
   ScanStepMatcher matcher(o.steps);
-  int odometry = 0, steps = 0, bridged = 0, sparse = 0, odometry_translations = 0;
+  int odometry = 0, steps = 0, bridged = 0, sparse = 0, odometry_translations = 0, merged = 0;
+  Eigen::Matrix3d merged_cov = Eigen::Matrix3d::Zero();  // of the steps merged into the last graph node
   in.initial.push_back(nodes[0].X_MB);
+  const auto joined = [&](int k) { return scan_of_node[node_of[k]] != k; };  // scan k is not a node of its own
   for (int i = 1; i < n; ++i) {
     const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
     Eigen::Matrix3d cov = nodes[i].odom_cov;
     cov.diagonal().array() += o.odometry_floor_var;
     ScanStep s;
-    if (in.scans[i - 1] && in.scans[i]) {
-      s = matcher.Step(*in.scans[i - 1], *in.scans[i], odom, cov);
+    const PolarScan* prev = nodes[i - 1].scan ? &*nodes[i - 1].scan : nullptr;
+    const PolarScan* cur = nodes[i].scan ? &*nodes[i].scan : nullptr;
+    if (prev && cur) {
+      s = matcher.Step(*prev, *cur, odom, cov);
     } else {
       s.X_PC = odom;
       s.covariance = cov;
@@ -749,12 +760,32 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     } else {
       ++odometry;
     }
-    in.edges.push_back({i - 1, i, s.X_PC, s.covariance, false});
-    in.initial.push_back(in.initial.back() * s.X_PC);
+    const int a = node_of[i - 1];
+    const Pose2 X_AI = joined(i - 1) ? X_NK[i - 1] * s.X_PC : s.X_PC;  // scan i in graph node a's frame
+    const Pose2 odom_AI = nodes[scan_of_node[a]].X_OB.Between(nodes[i].X_OB);
+    const auto still = [&](const Pose2& X) {
+      return TranslationDistance(X, Pose2::Identity()) < o.still_merge_m &&
+             RotationDistance(X, Pose2::Identity()) < o.still_merge_rad;
+    };
+    if (s.matched && still(X_AI) && still(odom_AI)) {
+      node_of[i] = a;
+      X_NK[i] = X_AI;
+      merged_cov += s.covariance;
+      ++merged;
+      continue;
+    }
+    const int b = static_cast<int>(in.initial.size());
+    node_of[i] = b;
+    scan_of_node.push_back(i);
+    in.stamps_s.push_back(nodes[i].stamp.seconds());
+    in.scans.push_back(cur);
+    in.edges.push_back({a, b, X_AI, s.covariance + merged_cov, false});
+    merged_cov.setZero();
+    in.initial.push_back(in.initial[a] * X_AI);
     if (s.matched && s.odometry_trusted && o.odometry_edge_sigma_m > 0) {
-      const double sd = o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(odom.x, odom.y);
+      const double sd = o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(odom_AI.x, odom_AI.y);
       const Eigen::Matrix3d c = Eigen::Vector3d(sd * sd, sd * sd, kNoInformationVar).asDiagonal();
-      in.edges.push_back({i - 1, i, odom, c, false});
+      in.edges.push_back({a, b, odom_AI, c, false});
       ++odometry_translations;
     }
   }
@@ -763,18 +794,38 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     const auto& refs = slam.references();
     for (const ScanObservation& ob : slam.observations()) {
       const int rn = refs[ob.reference].node;
-      if (rn < 0 || ob.node >= n || rn == ob.node) continue;
-      in.edges.push_back({rn, ob.node, ob.X_RB, ob.covariance, o.robust_observations, true});
+      if (rn < 0 || ob.node >= n || rn == ob.node || node_of[rn] == node_of[ob.node]) continue;
+      // Ends that joined a graph node move to it: X_NR X_RB X_NB^-1.
+      Pose2 X = ob.X_RB;
+      if (joined(rn)) X = X_NK[rn] * X;
+      if (joined(ob.node)) X = X * X_NK[ob.node].Inverse();
+      in.edges.push_back({node_of[rn], node_of[ob.node], X, ob.covariance, o.robust_observations, true});
       ++observations;
     }
   }
+  if (merged > 0 && progress) {
+    progress(std::to_string(merged) + " of " + std::to_string(n) + " scans stand still at the scan before: " +
+             std::to_string(in.initial.size()) + " graph nodes");
+  }
   OM_ASSIGN_OR_RETURN(PoseGraphResult res, OptimizeGraph(in, o, progress));
+  // Back to one pose per scan, and the loop pairs by scan.
+  std::vector<TimedPose> graph_poses;
+  graph_poses.swap(res.poses);
+  for (int i = 0; i < n; ++i) {
+    const Pose2& X_MN = graph_poses[node_of[i]].pose;
+    res.poses.push_back({nodes[i].stamp.seconds(), joined(i) ? X_MN * X_NK[i] : X_MN});
+  }
+  for (auto& [a, b] : res.loop_pairs) {
+    a = scan_of_node[a];
+    b = scan_of_node[b];
+  }
   res.odometry_edges = odometry;
   res.step_edges = steps;
   res.bridged_steps = bridged;
   res.sparse_steps = sparse;
   res.odometry_translation_edges = odometry_translations;
   res.observation_edges = observations;
+  res.scans_merged = merged;
   return res;
 }
 

@@ -157,6 +157,22 @@
 // 0.0238 m, better on 19 draws and equal on one, ATE against the corrected
 // poses 0.213 -> 0.207 m; Intel draws 1-10: 0.0205 -> 0.0203 m, ATE 0.087 ->
 // 0.086 m. Any gap from 3 to 9 nodes gave ACES about the same (docs/slam.md).
+// Standing still (OptimizePoseGraph from an EkfSlam). A scan whose matched
+// steps since its graph node add up to less than `still_merge_m` and
+// `still_merge_rad`, with the odometry over the same scans moving less than
+// that too, joins that node: no node of its own, its pose that node's with
+// the chained steps, the EKF's observations of or from it moved to the node
+// (so the step matching, which runs on every scan, is unchanged). Both must
+// say so: stale odometry reports no motion while the robot moves (the MIT
+// log's drop-outs), and scans can fail to see motion along a corridor.
+// Reason: halted scans as nodes of their own are searched for loops against
+// each other, all within the radius: the MIT log with a 2000-scan halt
+// inserted tried 5.8x the loop pairs and took 20.3 s in the graph instead of
+// 1.8 s (relations 0.0271 m both ways). On the real logs it merges the
+// scans where the robot stands: MIT 112 (the start and the end), FR079 123;
+// relations MIT 0.02715 -> 0.02711 m, FR079 draws 1-3 ATE 0.0737 / 0.0727 /
+// 0.0731 -> 0.0729 / 0.0721 / 0.0707 m; Intel and ACES (a scan every
+// 0.7-1 m) merge none (docs/slam.md, "A robot standing still").
 // The PSM matches of the loop and place searches run on `threads` threads and
 // are merged in order: the result does not depend on the thread count.
 // Needs EkfSlamOptions::keep_scans.
@@ -221,6 +237,8 @@ struct PoseGraphOptions {
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
                                        // too; the lowest robust cost wins (false: left out)
   bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
+  double still_merge_m = 0.01;         // m; a scan whose matched steps and odometry since its graph node both
+  double still_merge_rad = 0.01;       // rad; move less than these joins that node (0 = a node per scan)
 
   Status Validate() const;
   template <typename V>
@@ -263,6 +281,8 @@ struct PoseGraphOptions {
     v("gate_loop_observations", gate_loop_observations, "bool");
     v("late_loop_observations", late_loop_observations, "bool");
     v("compare_ungated", compare_ungated, "bool");
+    v("still_merge", still_merge_m, "m");
+    v("still_merge_rotation", still_merge_rad, "rad");
   }
 };
 
@@ -289,6 +309,7 @@ struct PoseGraphResult {
   int graph_runs = 1;             // runs compared (see above)
   std::string graph_run_kept = "gated";  // "gated", "gated, late observations" or "ungated"
   double final_cost = 0;
+  int scans_merged = 0;           // scans that joined the graph node before them: standing still
 };
 
 // Progress of a long optimisation: called with one line after each stage
