@@ -804,8 +804,8 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     }
   }
   if (merged > 0 && progress) {
-    progress(std::to_string(merged) + " of " + std::to_string(n) + " scans stand still at the scan before: " +
-             std::to_string(in.initial.size()) + " graph nodes");
+    progress(std::to_string(merged) + " of " + std::to_string(n) + " scans joined the graph node before them " +
+             "(standing still): " + std::to_string(in.initial.size()) + " graph nodes");
   }
   OM_ASSIGN_OR_RETURN(PoseGraphResult res, OptimizeGraph(in, o, progress));
   // Back to one pose per scan, and the loop pairs by scan.
