@@ -1,5 +1,6 @@
 // Pose-graph back end (Ceres) over the EKF's evidence: one node per processed
-// scan (X_MB), and edges
+// scan (X_MB; scans standing still join the node before them, "Standing
+// still" below), and edges
 //   - between consecutive nodes: the scan-matched step (nav/slam/scan_odometry.h:
 //     PSM from several guesses, so stale or jumping wheel odometry cannot
 //     turn the map), or the wheel-odometry step with an inflated covariance
