@@ -153,7 +153,13 @@
 // chosen step is wrong, the points seen through are the structure that says
 // so, and the re-match settles further into the wrong step (a person keeping
 // pace 1.8 m ahead with 0.5 m steps: 3 of 24 layouts 0.13-0.18 -> 0.35-0.38 m
-// off, while 3 others went 0.02-0.12 -> 0.003-0.03 m).
+// off, while 3 others went 0.02-0.12 -> 0.003-0.03 m). The test's door
+// corridor (APersonKeepingPaceDownADoorCorridorIsMostlyDroppedForTheBetter)
+// measures it: 7 of 24 layouts more than 1 cm better, 1 worse (0.19 -> 0.29
+// m). Refusing a re-match that lands further from the trusted odometry than
+// the step (plus 2 or 5 cm) refuses that one, but ACES draws 1-60 went 0.1830
+// -> 0.1882 / 0.1887 m (26 draws worse at 5 cm): its gains move away from
+// the odometry's 5-15 cm errors too. Not kept.
 #pragma once
 
 #include <Eigen/Core>

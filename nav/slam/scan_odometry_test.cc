@@ -196,5 +196,51 @@ TEST(ScanStepMatcher, AWalkingPersonIsDroppedWithoutHarmWhereTheRoomFixesTheStep
   EXPECT_GE(rematched, 15);  // measured 18 of 20 (the person out of view or hidden on the others)
 }
 
+// The free-space re-match's known risk (scan_odometry.h), measured: a door
+// corridor (a recess every 2, 3 or 5 m; the laser sees one recess or two
+// alike), one 180-degree laser, a person keeping pace 1.2 or 1.8 m ahead,
+// 0.4 m to either side, steps of 0.5 or 1 m, the odometry 5 cm off: 24
+// layouts. Where the person hides what fixes the step, dropping the points
+// seen through mends it (measured: 7 layouts more than 1 cm closer to the
+// truth, 0.03-0.14 m -> 2-8 mm). Where the chosen step is already wrong, the
+// points seen through are the structure that says so, and the re-match
+// settles deeper into it (measured: 1 layout, 0.19 -> 0.29 m). The test
+// holds both counts: the gain, and the risk staying that rare.
+TEST(ScanStepMatcher, APersonKeepingPaceDownADoorCorridorIsMostlyDroppedForTheBetter) {
+  testing::LaserModel sick{.beams = 361, .angle_min = -std::numbers::pi / 2,
+                           .angle_increment = std::numbers::pi / 360, .range_max = 8.0};
+  int layout = 0, better = 0, worse = 0;
+  for (const double period : {2.0, 3.0, 5.0}) {
+    for (const double ahead : {1.2, 1.8}) {
+      for (const double step : {0.5, 1.0}) {
+        for (const double side : {-0.4, 0.4}) {
+          std::mt19937 rng(++layout);
+          std::uniform_real_distribution<double> U(-1, 1);
+          const PolygonRoom room = DoorCorridor(period);
+          const Pose2 X_WA{-5 + 2 * U(rng), 0.2 * U(rng), 0.05 * U(rng)};
+          const Pose2 X_WB = X_WA * Pose2{step + 0.05 * U(rng), 0.03 * U(rng), 0.03 * U(rng)};
+          PolygonRoom ra = room, rb = room;
+          const Pose2 pa = X_WA * Pose2{ahead, side, 0}, pb = X_WB * Pose2{ahead, side, 0};
+          ra.AddBox(pa.x, pa.y, 0.2, 0.25);
+          rb.AddBox(pb.x, pb.y, 0.2, 0.25);
+          const PolarScan a = PrepareScan(testing::CastScan(ra, X_WA, sick, rng)).value();
+          const PolarScan b = PrepareScan(testing::CastScan(rb, X_WB, sick, rng)).value();
+          const Pose2 truth = X_WA.Between(X_WB), odom = truth * Pose2{0.05, 0.02, 0.02};
+          ScanOdometryOptions without;
+          without.free_space_filter = false;
+          const ScanStep s0 = ScanStepMatcher{without}.Step(a, b, odom, kOdomCov);
+          const ScanStep s1 = ScanStepMatcher{ScanOdometryOptions{}}.Step(a, b, odom, kOdomCov);
+          ASSERT_TRUE(s0.matched && s1.matched) << "layout " << layout;
+          const double e0 = TranslationDistance(s0.X_PC, truth), e1 = TranslationDistance(s1.X_PC, truth);
+          better += e1 < e0 - 0.01;
+          worse += e1 > e0 + 0.01;
+        }
+      }
+    }
+  }
+  EXPECT_GE(better, 5);  // measured 7 of 24
+  EXPECT_LE(worse, 2);   // measured 1 of 24 (the known risk)
+}
+
 }  // namespace
 }  // namespace omnimerge::nav
