@@ -740,6 +740,10 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   Eigen::Matrix3d merged_cov = Eigen::Matrix3d::Zero();  // of the steps merged into the last graph node
   in.initial.push_back(nodes[0].X_MB);
   const auto joined = [&](int k) { return scan_of_node[node_of[k]] != k; };  // scan k is not a node of its own
+  const auto still = [&](const Pose2& X) {
+    return TranslationDistance(X, Pose2::Identity()) < o.still_merge_m &&
+           RotationDistance(X, Pose2::Identity()) < o.still_merge_rad;
+  };
   for (int i = 1; i < n; ++i) {
     const Pose2 odom = nodes[i - 1].X_OB.Between(nodes[i].X_OB);
     Eigen::Matrix3d cov = nodes[i].odom_cov;
@@ -763,14 +767,10 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     const int a = node_of[i - 1];
     const Pose2 X_AI = joined(i - 1) ? X_NK[i - 1] * s.X_PC : s.X_PC;  // scan i in graph node a's frame
     const Pose2 odom_AI = nodes[scan_of_node[a]].X_OB.Between(nodes[i].X_OB);
-    const auto still = [&](const Pose2& X) {
-      return TranslationDistance(X, Pose2::Identity()) < o.still_merge_m &&
-             RotationDistance(X, Pose2::Identity()) < o.still_merge_rad;
-    };
     if (s.matched && still(X_AI) && still(odom_AI)) {
       node_of[i] = a;
       X_NK[i] = X_AI;
-      merged_cov += s.covariance;
+      merged_cov += s.covariance;  // the frames are a centimetre apart at most: summed as they are
       ++merged;
       continue;
     }
