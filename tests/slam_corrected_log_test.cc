@@ -144,9 +144,11 @@ struct Errors {
 // settling (psm.h), in the steps and the observations. `sparse_residual_m`:
 // the retry's residual bound (scan_odometry.h) when positive.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
-                              bool free_space = true, bool settling = true, double sparse_residual_m = 0) {
+                              bool free_space = true, bool settling = true, double sparse_residual_m = 0,
+                              double corridor_prior_odometry_below_m = -1) {
   EkfSlamOptions o = LaserLogSlamOptions(/*for_pose_graph=*/!ekf_alone);
   o.keep_scans = true;
+  if (corridor_prior_odometry_below_m >= 0) o.steps.corridor_prior_odometry_below_m = corridor_prior_odometry_below_m;
   if (!settling) o.psm.settle_steps = o.steps.psm.settle_steps = 0;
   if (sparse_residual_m > 0) o.steps.sparse_max_residual_m = sparse_residual_m;
   if (!sparse_steps) o.steps.sparse_min_points = 0;
@@ -165,13 +167,15 @@ std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_sear
 // EKF, then the pose graph, on the prepared log; the relation errors. The
 // graph options' free_space_filter applies to the EKF too (its steps and
 // its refusal of observations whose scans see through each other), and so
-// do PSM settling off (steps.psm.settle_steps 0) and the retry's residual
-// bound (steps.sparse_max_residual_m).
+// do PSM settling off (steps.psm.settle_steps 0), the retry's residual
+// bound (steps.sparse_max_residual_m) and the corridor prior's step bound
+// (steps.corridor_prior_odometry_below_m).
 Errors RunGraph(const Prepared& p, const PoseGraphOptions& graph_options = {}, bool sparse_steps = true) {
   Errors e;
   const std::optional<EkfSlam> slam =
       RunEkf(p, /*ekf_alone=*/false, /*place_search=*/true, sparse_steps, graph_options.steps.free_space_filter,
-             /*settling=*/graph_options.steps.psm.settle_steps > 0, graph_options.steps.sparse_max_residual_m);
+             /*settling=*/graph_options.steps.psm.settle_steps > 0, graph_options.steps.sparse_max_residual_m,
+             graph_options.steps.corridor_prior_odometry_below_m);
   if (!slam) return e;
   // On repeated stamps the relations are ambiguous (trajectory.h): not evaluated.
   auto ekf = EvaluateRelations(slam->MapTrajectory(), p.relations);
@@ -408,7 +412,8 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
   // pairs instead of 3, the free-space re-match of the steps
   // (scan_odometry.h), refusing loop matches whose scans see through each
   // other, and leaving out place matches that conflict (pose_graph.h); and
-  // PSM settling (psm.h; 0.096 m without the retry).
+  // PSM settling (psm.h; 0.096 m without the retry) and the odometry as the
+  // prior of short corridor steps (scan_odometry.h; 0.098 m).
   PoseGraphOptions before;
   before.place_conflict_m = 0;
   before.odometry_edge_sigma_m = 0;
@@ -416,6 +421,7 @@ TEST(SlamCorrectedLog, LongStepsDownANarrowCorridorAreMatchedOnFewerPoints) {
   before.steps.free_space_filter = false;
   before.loop_max_seen_through = 1.0;
   before.steps.psm.settle_steps = 0;
+  before.steps.corridor_prior_odometry_below_m = 0;
   const Errors closed = RunGraph(p), bent = RunGraph(p, before, /*sparse_steps=*/false);
   EXPECT_LT(closed.absolute.rmse_m, 0.2);
   EXPECT_GT(bent.absolute.rmse_m, 0.4);

@@ -192,7 +192,11 @@
 namespace omnimerge::nav {
 
 struct PoseGraphOptions {
-  ScanOdometryOptions steps;          // consecutive-scan matching
+  ScanOdometryOptions steps = [] {   // consecutive-scan matching; the trusted odometry the corridor prior
+    ScanOdometryOptions s;             // of short steps (scan_odometry.h says why)
+    s.corridor_prior_odometry_below_m = 0.4;
+    return s;
+  }();
   bool observation_edges = true;      // the EKF's PSM observations as edges (measured: FR079 with noisy
                                       // odometry 0.356 m without them, 0.028 m with; MIT 0.028 / 0.027 m)
   bool robust_observations = true;    // ... with the loop edges' Cauchy loss and outlier removal (measured:

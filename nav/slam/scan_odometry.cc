@@ -13,6 +13,9 @@ Status ScanOdometryOptions::Validate() const {
     return InvalidArgument("scan odometry: odometry_rotation_scale must be > 0");
   }
   if (!(corridor_prior_sigma_m > 0)) return InvalidArgument("scan odometry: corridor_prior_sigma must be > 0");
+  if (!(corridor_prior_odometry_below_m >= 0)) {
+    return InvalidArgument("scan odometry: corridor_prior_odometry_below must be >= 0");
+  }
   if (!(fallback_inflation >= 1) || !(trusted_fallback_inflation >= 1) || !(fallback_sigma_xy_m > 0) ||
       !(fallback_sigma_theta_rad > 0)) {
     return InvalidArgument("scan odometry: fallback inflations >= 1 and fallback sigmas > 0");
@@ -231,8 +234,12 @@ ScanStep ScanStepMatcher::Step(const PolarScan& ref, const PolarScan& cur, const
   if (best && best->corridor) {
     Pose2 prior = last_step_.value_or(odom);
     // Constant velocity fails where the robot changed speed (after turning on
-    // the spot, say): trusted odometry that disagrees with it wins.
-    if (trusted && !WithinOdometryGate(guesses[0], prior)) prior = guesses[0];
+    // the spot, say): trusted odometry that disagrees with it wins, and with
+    // a short step trusted odometry always does (header).
+    const bool short_step = TranslationDistance(odom, Pose2::Identity()) < options_.corridor_prior_odometry_below_m;
+    if (trusted && (short_step || !WithinOdometryGate(guesses[0], prior))) {
+      prior = guesses[0];
+    }
     Eigen::Matrix3d info_s;
     const Eigen::Matrix3d C = 0.5 * (best->covariance + best->covariance.transpose());
     info_s = C.inverse();

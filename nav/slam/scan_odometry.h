@@ -76,7 +76,17 @@
 // is outside its gate (the robot changed speed: after turning on the spot,
 // constant velocity said "no motion" for a 0.9 m step on Intel). (The trusted
 // odometry increment as the prior for every corridor step was tried: the MIT
-// EKF went from 0.0325 to 0.050 m, Intel and ACES did not change.)
+// EKF went from 0.0325 to 0.050 m, Intel and ACES did not change; measured
+// again after a622eba, 0.0281 -> 0.0388 m; under the pose graph, ACES draws
+// 1-60 0.183 -> 0.205 m.) Short steps are another matter
+// (`corridor_prior_odometry_below_m`, 0.4 m for the pose graph and the EKF
+// that feeds it, LaserLogSlamOptions): the previous step as the prior has
+// no pull back, so on a dense log down a long corridor, where most steps
+// are corridor steps, each leans on the one before and the speed wanders. A
+// simulated 78 m corridor with doors, driven at 3.7 cm a scan, came out
+// 0.8-1.4 m short in the graph (the odometry itself 1.2 % short), 0.01-0.08
+// m with the odometry as the prior of its short steps (docs/slam.md, "Down a
+// long corridor").
 // Bridging an outlier scan: when the winner's mean residual and the previous
 // step's both exceed `bridge_residual_m` (ref fits neither neighbour), cur is
 // also matched against the scan before ref, from the chained steps, two
@@ -173,6 +183,8 @@ struct ScanOdometryOptions {
   PsmOptions psm;
   double odometry_rotation_scale = 1.0;   // factor applied to the odometry rotation of a guess
   double corridor_prior_sigma_m = 0.1;    // m, per axis, the prior fused into corridor steps
+  double corridor_prior_odometry_below_m = 0;  // m; that prior is the trusted odometry step where it is
+                                               // shorter than this (else the previous step; 0 = never)
   double fallback_inflation = 100.0;      // odometry covariance factor when no match is accepted ...
   double trusted_fallback_inflation = 4.0;  // ... and when the odometry is trusted
   double fallback_sigma_xy_m = 0.05;      // m, at least this for a fallback step ...
@@ -212,6 +224,7 @@ struct ScanOdometryOptions {
     v("psm", psm, "polar scan matching");
     v("odometry_rotation_scale", odometry_rotation_scale, "factor");
     v("corridor_prior_sigma", corridor_prior_sigma_m, "m");
+    v("corridor_prior_odometry_below", corridor_prior_odometry_below_m, "m");
     v("fallback_inflation", fallback_inflation, "factor");
     v("trusted_fallback_inflation", trusted_fallback_inflation, "factor");
     v("fallback_sigma_xy", fallback_sigma_xy_m, "m");
