@@ -191,16 +191,20 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
 // the 78 m came out 1.4 m short (the odometry's own scale is 1.2 % short and
 // its heading drifts 14 m to the side). With the trusted odometry as the
 // prior of short steps (scan_odometry.h) the end lies within 0.11 m on
-// seeds 1-3; 0.3 m is a quarter of the error before.
+// seeds 1-3 (docs/slam.md, "Down a long corridor"); 0.3 m is about a fifth
+// of this seed's error before (1.40 m).
 TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
   const std::string dir = testing::TempDir(), world = dir + "/corridor_floor.yaml", log = dir + "/corridor.oml";
   Outcome w = Exec("world generate --seed 3 --rooms 30 --out " + world);
   ASSERT_EQ(w.code, 0) << w.out;
-  Outcome d = Exec("drive --world " + world + " --start corridor --waypoints 79,0.9 --seconds 400 --seed 2 --out " + log);
+  Outcome d =
+      Exec("drive --world " + world + " --start corridor --waypoints 79,0.9 --seconds 400 --seed 2 --out " + log);
   ASSERT_EQ(d.code, 0) << d.out;
   const nlohmann::json drive = nlohmann::json::parse(d.out.substr(d.out.find('{')));
   ASSERT_TRUE(drive.at("route_done").get<bool>());
-  const auto xy = [](const nlohmann::json& v) { return std::vector<double>{v.at(0).get<double>(), v.at(1).get<double>()}; };
+  const auto xy = [](const nlohmann::json& v) {
+    return std::vector<double>{v.at(0).get<double>(), v.at(1).get<double>()};
+  };
   const std::vector<double> start = xy(drive.at("start")), truth = xy(drive.at("ground_truth_end")),
                             odometry = xy(drive.at("odometry_end"));
   ASSERT_GT(truth[0] - start[0], 75) << "the drive must cover the corridor";

@@ -142,7 +142,9 @@ struct Errors {
 // `free_space` false: without the free-space re-match of the steps, nor the
 // free-space refusal of observations. `settling` false: without PSM's
 // settling (psm.h), in the steps and the observations. `sparse_residual_m`:
-// the retry's residual bound (scan_odometry.h) when positive.
+// the retry's residual bound (scan_odometry.h) when positive;
+// `corridor_prior_odometry_below_m`: the steps' bound for the odometry as
+// the corridor prior (scan_odometry.h) when not negative.
 std::optional<EkfSlam> RunEkf(const Prepared& p, bool ekf_alone, bool place_search = true, bool sparse_steps = true,
                               bool free_space = true, bool settling = true, double sparse_residual_m = 0,
                               double corridor_prior_odometry_below_m = -1) {

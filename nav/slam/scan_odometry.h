@@ -84,7 +84,7 @@
 // no pull back, so on a dense log down a long corridor, where most steps
 // are corridor steps, each leans on the one before and the speed wanders. A
 // simulated 78 m corridor with doors, driven at 3.7 cm a scan, came out
-// 0.8-1.4 m short in the graph (the odometry itself 1.2 % short), 0.01-0.08
+// 0.8-1.4 m short in the graph (the odometry itself 1.2 % short), 0.01-0.11
 // m with the odometry as the prior of its short steps (docs/slam.md, "Down a
 // long corridor").
 // Bridging an outlier scan: when the winner's mean residual and the previous
