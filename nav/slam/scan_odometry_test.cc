@@ -163,35 +163,49 @@ TEST(ScanOdometryOptions, RejectsBadGates) {
   EXPECT_TRUE(ScanOdometryOptions{}.Validate().ok());
 }
 
+// One 180-degree laser at the base (as in the CARMEN logs) sees `room` from
+// X_WA and X_WB with a person (a 0.4 x 0.5 m box) at X_BP from the robot at
+// both; the step matched with the odometry 5 cm off, without and with the
+// free-space re-match, and the true step.
+struct PersonAheadSteps {
+  ScanStep without, with;
+  Pose2 truth;
+};
+PersonAheadSteps StepsWithAPersonAhead(const PolygonRoom& room, const Pose2& X_WA, const Pose2& X_WB,
+                                       const Pose2& X_BP, std::mt19937& rng) {
+  const testing::LaserModel sick{.beams = 361, .angle_min = -std::numbers::pi / 2,
+                                 .angle_increment = std::numbers::pi / 360, .range_max = 8.0};
+  PolygonRoom ra = room, rb = room;
+  const Pose2 pa = X_WA * X_BP, pb = X_WB * X_BP;
+  ra.AddBox(pa.x, pa.y, 0.2, 0.25);
+  rb.AddBox(pb.x, pb.y, 0.2, 0.25);
+  const PolarScan a = PrepareScan(testing::CastScan(ra, X_WA, sick, rng)).value();
+  const PolarScan b = PrepareScan(testing::CastScan(rb, X_WB, sick, rng)).value();
+  const Pose2 truth = X_WA.Between(X_WB), odom = truth * Pose2{0.05, 0.02, 0.02};
+  ScanOdometryOptions without;
+  without.free_space_filter = false;
+  return {ScanStepMatcher{without}.Step(a, b, odom, kOdomCov),
+          ScanStepMatcher{ScanOdometryOptions{}}.Step(a, b, odom, kOdomCov), truth};
+}
+
 TEST(ScanStepMatcher, AWalkingPersonIsDroppedWithoutHarmWhereTheRoomFixesTheStep) {
   // One 180-degree laser at the base (as in the CARMEN logs), a random room,
   // a person 1.2 m ahead of the robot at both scans (so 0.2-0.4 m moved).
   // PSM's robust weights already keep such a room's steps to millimetres:
   // the free-space re-match must find the person and change nothing that
   // matters (within 2 mm of the step without it).
-  testing::LaserModel sick{.beams = 361, .angle_min = -std::numbers::pi / 2,
-                           .angle_increment = std::numbers::pi / 360, .range_max = 8.0};
   int rematched = 0;
   for (uint32_t seed = 1; seed <= 20; ++seed) {
     std::mt19937 rng(seed);
     const PolygonRoom room = testing::RandomRoom(rng);
     std::uniform_real_distribution<double> U(-1, 1);
     const Pose2 X_WA{0, 0, 0}, X_WB{0.3 + 0.1 * U(rng), 0.1 * U(rng), 0.1 * U(rng)};
-    PolygonRoom ra = room, rb = room;
-    const Pose2 pa = X_WA * Pose2{1.2, 0.4, 0}, pb = X_WB * Pose2{1.2, 0.4, 0};
-    ra.AddBox(pa.x, pa.y, 0.2, 0.25);
-    rb.AddBox(pb.x, pb.y, 0.2, 0.25);
-    const PolarScan a = PrepareScan(testing::CastScan(ra, X_WA, sick, rng)).value();
-    const PolarScan b = PrepareScan(testing::CastScan(rb, X_WB, sick, rng)).value();
-    const Pose2 truth = X_WA.Between(X_WB), odom = truth * Pose2{0.05, 0.02, 0.02};
-    ScanOdometryOptions without;
-    without.free_space_filter = false;
-    const ScanStep s0 = ScanStepMatcher{without}.Step(a, b, odom, kOdomCov);
-    const ScanStep s1 = ScanStepMatcher{ScanOdometryOptions{}}.Step(a, b, odom, kOdomCov);
-    ASSERT_TRUE(s0.matched && s1.matched) << "seed " << seed;
-    EXPECT_LT(TranslationDistance(s1.X_PC, truth), TranslationDistance(s0.X_PC, truth) + 0.002) << "seed " << seed;
-    EXPECT_EQ(s0.seen_through, 0);
-    rematched += s1.seen_through > 0;
+    const PersonAheadSteps s = StepsWithAPersonAhead(room, X_WA, X_WB, {1.2, 0.4, 0}, rng);
+    ASSERT_TRUE(s.without.matched && s.with.matched) << "seed " << seed;
+    EXPECT_LT(TranslationDistance(s.with.X_PC, s.truth), TranslationDistance(s.without.X_PC, s.truth) + 0.002)
+        << "seed " << seed;
+    EXPECT_EQ(s.without.seen_through, 0);
+    rematched += s.with.seen_through > 0;
   }
   EXPECT_GE(rematched, 15);  // measured 18 of 20 (the person out of view or hidden on the others)
 }
@@ -207,8 +221,6 @@ TEST(ScanStepMatcher, AWalkingPersonIsDroppedWithoutHarmWhereTheRoomFixesTheStep
 // settles deeper into it (measured: 1 layout, 0.19 -> 0.29 m). The test
 // holds both counts: the gain, and the risk staying that rare.
 TEST(ScanStepMatcher, APersonKeepingPaceDownADoorCorridorIsMostlyDroppedForTheBetter) {
-  testing::LaserModel sick{.beams = 361, .angle_min = -std::numbers::pi / 2,
-                           .angle_increment = std::numbers::pi / 360, .range_max = 8.0};
   int layout = 0, better = 0, worse = 0;
   for (const double period : {2.0, 3.0, 5.0}) {
     for (const double ahead : {1.2, 1.8}) {
@@ -216,22 +228,12 @@ TEST(ScanStepMatcher, APersonKeepingPaceDownADoorCorridorIsMostlyDroppedForTheBe
         for (const double side : {-0.4, 0.4}) {
           std::mt19937 rng(++layout);
           std::uniform_real_distribution<double> U(-1, 1);
-          const PolygonRoom room = DoorCorridor(period);
           const Pose2 X_WA{-5 + 2 * U(rng), 0.2 * U(rng), 0.05 * U(rng)};
           const Pose2 X_WB = X_WA * Pose2{step + 0.05 * U(rng), 0.03 * U(rng), 0.03 * U(rng)};
-          PolygonRoom ra = room, rb = room;
-          const Pose2 pa = X_WA * Pose2{ahead, side, 0}, pb = X_WB * Pose2{ahead, side, 0};
-          ra.AddBox(pa.x, pa.y, 0.2, 0.25);
-          rb.AddBox(pb.x, pb.y, 0.2, 0.25);
-          const PolarScan a = PrepareScan(testing::CastScan(ra, X_WA, sick, rng)).value();
-          const PolarScan b = PrepareScan(testing::CastScan(rb, X_WB, sick, rng)).value();
-          const Pose2 truth = X_WA.Between(X_WB), odom = truth * Pose2{0.05, 0.02, 0.02};
-          ScanOdometryOptions without;
-          without.free_space_filter = false;
-          const ScanStep s0 = ScanStepMatcher{without}.Step(a, b, odom, kOdomCov);
-          const ScanStep s1 = ScanStepMatcher{ScanOdometryOptions{}}.Step(a, b, odom, kOdomCov);
-          ASSERT_TRUE(s0.matched && s1.matched) << "layout " << layout;
-          const double e0 = TranslationDistance(s0.X_PC, truth), e1 = TranslationDistance(s1.X_PC, truth);
+          const PersonAheadSteps s = StepsWithAPersonAhead(DoorCorridor(period), X_WA, X_WB, {ahead, side, 0}, rng);
+          ASSERT_TRUE(s.without.matched && s.with.matched) << "layout " << layout;
+          const double e0 = TranslationDistance(s.without.X_PC, s.truth);
+          const double e1 = TranslationDistance(s.with.X_PC, s.truth);
           better += e1 < e0 - 0.01;
           worse += e1 > e0 + 0.01;
         }
