@@ -44,6 +44,11 @@ TEST(Cli, ErrorsAreOneLineAndNonZero) {
     EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "'" << bad << "' printed:\n" << r.out;
     EXPECT_NE(r.out.find("error"), std::string::npos) << r.out;
   }
+  // A start pose the world does not have: the option, and the names it has.
+  Outcome r = Exec("drive --world corridor --start nowhere --waypoints 5,1 --out " + testing::TempDir() + "/x.oml");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--start: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(west, centre, east)"), std::string::npos) << r.out;
 }
 
 TEST(Cli, BadYamlNamesFileAndLine) {

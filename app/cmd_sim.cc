@@ -39,15 +39,18 @@ Result<std::vector<double>> ParseNumbers(const std::string& text, char sep, cons
   return out;
 }
 
-// "X,Y,THETA" or the name of one of the world's start poses.
-Result<Pose2> ParsePose(const std::string& text, const worlds::World& world) {
+// "X,Y,THETA" or the name of one of the world's start poses; errors name
+// the option (`option`) and the world's start poses.
+Result<Pose2> ParsePose(const std::string& text, const worlds::World& world, const std::string& option) {
   if (const worlds::NamedPose* p = world.FindStartPose(text)) return p->X_WB;
-  OM_ASSIGN_OR_RETURN(std::vector<double> v, ParseNumbers(text, ',', "--pose"));
-  if (v.size() != 3) {
-    return InvalidArgument("--pose: expected X,Y,THETA (m, m, rad) or a start pose name of world '" +
-                           world.name + "', got '" + text + "'");
+  Result<std::vector<double>> v = ParseNumbers(text, ',', option);
+  if (!v.ok() || v->size() != 3) {
+    std::string names;
+    for (const worlds::NamedPose& p : world.start_poses) names += (names.empty() ? "" : ", ") + p.name;
+    return InvalidArgument(option + ": expected X,Y,THETA (m, m, rad) or a start pose of world '" + world.name +
+                           "' (" + (names.empty() ? "it has none" : names) + "), got '" + text + "'");
   }
-  return Pose2{v[0], v[1], NormalizeAngle(v[2])};
+  return Pose2{(*v)[0], (*v)[1], NormalizeAngle((*v)[2])};
 }
 
 nlohmann::json ScanJson(const std::string& id, double height, const LaserScan& s) {
@@ -75,7 +78,7 @@ struct ScanArgs {
 
 Status RunScan(const ScanArgs& a) {
   OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
-  OM_ASSIGN_OR_RETURN(Pose2 pose, ParsePose(a.pose, world));
+  OM_ASSIGN_OR_RETURN(Pose2 pose, ParsePose(a.pose, world, "--pose"));
   sim::SimOptions o{.seed = a.seed};
   o.laser.noise = !a.exact;
   const RobotDescription description;
@@ -147,7 +150,7 @@ Status RunDrive(const DriveArgs& a) {
   }
   if (!(a.seconds > 0)) return InvalidArgument("--seconds must be > 0");
   OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
-  OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world));
+  OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world, "--start"));
   const RobotDescription description;
   OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, description, {.seed = a.seed}));
   sim::SimulatedRobot robot(model, start);
