@@ -198,29 +198,39 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
 // prior of short steps (scan_odometry.h) the end lies within 0.11 m on
 // seeds 1-3 (docs/slam.md, "Down a long corridor"); 0.3 m is about a fifth
 // of this seed's error before (1.40 m).
+// The built-in featureless corridor (40 x 2 m, no doors) the same way: only
+// the odometry sees the motion along it; 5.65 m short before, 0.09 m now.
 TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
-  const std::string dir = testing::TempDir(), world = dir + "/corridor_floor.yaml", log = dir + "/corridor.oml";
-  Outcome w = Exec("world generate --seed 3 --rooms 30 --out " + world);
+  const std::string dir = testing::TempDir(), floor = dir + "/corridor_floor.yaml";
+  Outcome w = Exec("world generate --seed 3 --rooms 30 --out " + floor);
   ASSERT_EQ(w.code, 0) << w.out;
-  Outcome d =
-      Exec("drive --world " + world + " --start corridor --waypoints 79,0.9 --seconds 400 --seed 2 --out " + log);
-  ASSERT_EQ(d.code, 0) << d.out;
-  const nlohmann::json drive = nlohmann::json::parse(d.out.substr(d.out.find('{')));
-  ASSERT_TRUE(drive.at("route_done").get<bool>());
   const auto xy = [](const nlohmann::json& v) {
     return std::vector<double>{v.at(0).get<double>(), v.at(1).get<double>()};
   };
-  const std::vector<double> start = xy(drive.at("start")), truth = xy(drive.at("ground_truth_end")),
-                            odometry = xy(drive.at("odometry_end"));
-  ASSERT_GT(truth[0] - start[0], 75) << "the drive must cover the corridor";
-  ASSERT_GT(std::hypot(odometry[0] - truth[0], odometry[1] - truth[1]), 1.0) << "the odometry alone must not do";
-  Outcome s = Exec("slam --log " + log + " --out " + dir + "/corridor_slam");
-  ASSERT_EQ(s.code, 0) << s.out;
-  std::ifstream rj(dir + "/corridor_slam/result.json");
-  const nlohmann::json j = nlohmann::json::parse(rj);
-  const std::vector<double> end = xy(j.at("final_pose"));  // in the map frame: the start pose, heading 0
-  ASSERT_EQ(drive.at("start").at(2).get<double>(), 0.0);
-  EXPECT_LT(std::hypot(start[0] + end[0] - truth[0], start[1] + end[1] - truth[1]), 0.3);
+  // Drives `world` from `start` to `goal` and maps the run: the map's end
+  // against the drive's ground truth, m.
+  const auto end_error = [&](const std::string& world, const std::string& start, const std::string& goal,
+                             double length_m) {
+    const std::string log = dir + "/corridor.oml", out = dir + "/corridor_slam";
+    Outcome d = Exec("drive --world " + world + " --start " + start + " --waypoints " + goal +
+                     " --seconds 400 --seed 2 --out " + log);
+    EXPECT_EQ(d.code, 0) << d.out;
+    const nlohmann::json drive = nlohmann::json::parse(d.out.substr(d.out.find('{')));
+    EXPECT_TRUE(drive.at("route_done").get<bool>());
+    const std::vector<double> from = xy(drive.at("start")), truth = xy(drive.at("ground_truth_end")),
+                              odometry = xy(drive.at("odometry_end"));
+    EXPECT_GT(truth[0] - from[0], length_m) << "the drive must cover the corridor";
+    EXPECT_GT(std::hypot(odometry[0] - truth[0], odometry[1] - truth[1]), 1.0) << "the odometry alone must not do";
+    Outcome s = Exec("slam --log " + log + " --out " + out);
+    EXPECT_EQ(s.code, 0) << s.out;
+    std::ifstream rj(out + "/result.json");
+    const nlohmann::json j = nlohmann::json::parse(rj);
+    const std::vector<double> end = xy(j.at("final_pose"));  // in the map frame: the start pose, heading 0
+    EXPECT_EQ(drive.at("start").at(2).get<double>(), 0.0);
+    return std::hypot(from[0] + end[0] - truth[0], from[1] + end[1] - truth[1]);
+  };
+  EXPECT_LT(end_error(floor, "corridor", "79,0.9", 75), 0.3);
+  EXPECT_LT(end_error("corridor", "west", "38,1", 35), 0.3);
 }
 
 }  // namespace
