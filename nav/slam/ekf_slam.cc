@@ -128,7 +128,7 @@ EkfSlamOptions LaserLogSlamOptions(bool for_pose_graph) {
   // The trusted odometry as the corridor prior of short steps
   // (scan_odometry.h): under the pose graph only; the EKF alone on MIT went
   // 0.0281 -> 0.0388 m with it.
-  o.steps.corridor_prior_odometry_below_m = for_pose_graph ? 0.4 : 0.0;
+  o.steps.corridor_prior_odometry_below_m = for_pose_graph ? kGraphCorridorPriorOdometryBelowM : 0.0;
   o.keep_scans = for_pose_graph;
   return o;
 }

@@ -194,7 +194,7 @@ namespace omnimerge::nav {
 struct PoseGraphOptions {
   ScanOdometryOptions steps = [] {   // consecutive-scan matching; the trusted odometry the corridor prior
     ScanOdometryOptions s;             // of short steps (scan_odometry.h says why)
-    s.corridor_prior_odometry_below_m = 0.4;
+    s.corridor_prior_odometry_below_m = kGraphCorridorPriorOdometryBelowM;
     return s;
   }();
   bool observation_edges = true;      // the EKF's PSM observations as edges (measured: FR079 with noisy

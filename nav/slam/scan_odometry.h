@@ -79,10 +79,11 @@
 // EKF went from 0.0325 to 0.050 m, Intel and ACES did not change; measured
 // again after a622eba, 0.0281 -> 0.0388 m; under the pose graph, ACES draws
 // 1-60 0.183 -> 0.205 m.) Short steps are another matter
-// (`corridor_prior_odometry_below_m`, 0.4 m for the pose graph and the EKF
-// that feeds it, LaserLogSlamOptions): the previous step as the prior has
-// no pull back, so on a dense log down a long corridor, where most steps
-// are corridor steps, each leans on the one before and the speed wanders. A
+// (`corridor_prior_odometry_below_m`: kGraphCorridorPriorOdometryBelowM,
+// 0.4 m, for the pose graph and the EKF that feeds it, LaserLogSlamOptions):
+// the previous step as the prior has no pull back, so on a dense log down a
+// long corridor, where most steps are corridor steps, each leans on the one
+// before and the speed wanders. A
 // simulated 78 m corridor with doors, driven at 3.7 cm a scan, came out
 // 0.8-1.4 m short in the graph (the odometry itself 1.2 % short), 0.01-0.11
 // m with the odometry as the prior of its short steps (docs/slam.md, "Down a
@@ -178,6 +179,10 @@
 #include "nav/scan/psm.h"
 
 namespace omnimerge::nav {
+
+// m: under the pose graph (its steps and the EKF that feeds it), corridor
+// steps shorter than this take the trusted odometry as their prior (above).
+inline constexpr double kGraphCorridorPriorOdometryBelowM = 0.4;
 
 struct ScanOdometryOptions {
   PsmOptions psm;
