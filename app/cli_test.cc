@@ -2,6 +2,7 @@
 // errors with non-zero exit codes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "app/exec_for_tests.h"
+#include "robot/log_format.h"
 
 namespace {
 
@@ -231,6 +233,105 @@ TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
   };
   EXPECT_LT(end_error(floor, "corridor", "79,0.9", 75), 0.3);
   EXPECT_LT(end_error("corridor", "west", "38,1", 35), 0.3);
+}
+
+// Two lasers on their own clocks (`drive --laser-phase`: the rear scans 50 ms
+// after the front) map as well as two triggered together: the rear scan is
+// moved by the odometry to where the front scanned. Measured on this loop
+// (seeds 3-5, map consistency): together 0.0079-0.0084 m; apart 0.0084 m,
+// and 0.0119-0.0122 m before the rear scans were moved.
+TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
+  const std::string dir = testing::TempDir();
+  const auto consistency = [&](const std::string& phase) {
+    const std::string log = dir + "/phase.oml", out = dir + "/phase_slam";
+    Outcome d = Exec("drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;"
+                     "9.0,3.3\" --seconds 100 --seed 3 --out " + log + phase);
+    EXPECT_EQ(d.code, 0) << d.out;
+    Outcome s = Exec("slam --log " + log + " --out " + out);
+    EXPECT_EQ(s.code, 0) << s.out;
+    std::ifstream rj(out + "/result.json");
+    const nlohmann::json j = nlohmann::json::parse(rj);
+    EXPECT_LE(j.at("scans_alone").get<int64_t>(), 1);  // the last front scan: its partner came after the end
+    return j.at("map_consistency").at("mean_median_m").get<double>();
+  };
+  const double together = consistency(""), apart = consistency(" --laser-phase 0,0.05");
+  EXPECT_LT(apart, 1.2 * together) << "together " << together;
+  // A phase the 100 Hz physics cannot step on is an error naming the option.
+  Outcome bad = Exec("drive --start g15 --waypoints 3,3 --laser-phase 0,0.055 --out " + dir + "/bad.oml");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("laser_phase"), std::string::npos) << bad.out;
+}
+
+// A CARMEN log of a robot with a front and a rear laser as CARMEN's logger
+// writes one: ROBOTLASER1 and ROBOTLASER2 lines, each with the laser's pose and
+// the robot's odometry pose at the scan (interpolated between odometry
+// messages, as CARMEN's robot module does), the rear scanning 50 ms after the
+// front. Written from the simulator's drive, it maps as the drive's own log
+// does: the rear laser read, mounted from its lines' two poses, and combined.
+TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
+  using namespace omnimerge;
+  const std::string dir = testing::TempDir(), log = dir + "/rear.oml";
+  Outcome d = Exec("drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;"
+                   "9.0,3.3\" --seconds 100 --seed 4 --laser-phase 0,0.05 --out " + log);
+  ASSERT_EQ(d.code, 0) << d.out;
+  auto reader = LogReader::Open(log);
+  ASSERT_TRUE(reader.ok());
+  std::vector<Odometry> odometry;
+  std::vector<LogRecord> scans;
+  while (true) {
+    auto r = reader->Next();
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    if (!r->has_value()) break;
+    if (const auto* o = std::get_if<Odometry>(&(*r)->data)) odometry.push_back(*o);
+    if (std::holds_alternative<LaserScan>((*r)->data)) scans.push_back(std::move(**r));
+  }
+  ASSERT_GT(odometry.size(), 100u);
+  // X_OB at t: linear between the odometry messages around it.
+  const auto odometry_at = [&](Time t) {
+    size_t k = 1;
+    while (k + 1 < odometry.size() && odometry[k].stamp < t) ++k;
+    const Odometry &a = odometry[k - 1], &b = odometry[k];
+    const double f = std::clamp((t - a.stamp).seconds() / (b.stamp - a.stamp).seconds(), 0.0, 1.0);
+    return Pose2{a.X_OB.x + f * (b.X_OB.x - a.X_OB.x), a.X_OB.y + f * (b.X_OB.y - a.X_OB.y),
+                 NormalizeAngle(a.X_OB.theta + f * NormalizeAngle(b.X_OB.theta - a.X_OB.theta))};
+  };
+  std::string both, front;
+  for (const LogRecord& r : scans) {
+    const auto& s = std::get<LaserScan>(r.data);
+    const bool rear = r.sensor_id == "laser_rear";
+    const Pose2 X_OB = odometry_at(s.stamp), X_OL = X_OB * s.X_BL;
+    char head[128];
+    std::snprintf(head, sizeof(head), "ROBOTLASER%d 0 %.6f %.6f %.8f %.3f 0.01 0 %zu", rear ? 2 : 1, s.angle_min,
+                  s.angle_increment * (s.ranges.size() - 1), s.angle_increment, s.range_max, s.ranges.size());
+    std::string line = head;
+    for (float v : s.ranges) line += " " + std::to_string(std::isfinite(v) ? v : s.range_max);
+    char tail[256];
+    std::snprintf(tail, sizeof(tail), " 0 %.6f %.6f %.6f %.6f %.6f %.6f 0 0 0 0 0 %.6f h %.6f\n", X_OL.x, X_OL.y,
+                  X_OL.theta, X_OB.x, X_OB.y, X_OB.theta, s.stamp.seconds(), s.stamp.seconds());
+    line += tail;
+    both += line;
+    if (!rear) front += line;
+  }
+  const auto slam = [&](const std::string& path, const std::string& text) {
+    if (!text.empty()) std::ofstream(path) << text;
+    const std::string out = path + "_slam";
+    Outcome s = Exec("slam --log " + path + " --out " + out);
+    EXPECT_EQ(s.code, 0) << s.out;
+    std::ifstream rj(out + "/result.json");
+    return std::pair{nlohmann::json::parse(rj), s.out};
+  };
+  const auto [own, own_out] = slam(log, "");
+  const auto [carmen, carmen_out] = slam(dir + "/rear.clf", both);
+  const auto front_only = slam(dir + "/front.clf", front).first;
+  EXPECT_NE(carmen_out.find("rear laser's (ROBOTLASER2 lines)"), std::string::npos) << carmen_out;
+  EXPECT_EQ(carmen.at("scans").get<int64_t>(), own.at("scans").get<int64_t>());
+  EXPECT_LE(carmen.at("scans_alone").get<int64_t>(), 1);
+  const auto consistency = [](const nlohmann::json& j) {
+    return j.at("map_consistency").at("mean_median_m").get<double>();
+  };
+  // Measured: the drive's own log 0.0084 m, the CARMEN log 0.0081 m, its front laser alone 0.0098 m.
+  EXPECT_LT(consistency(carmen), 1.2 * consistency(own));
+  EXPECT_LT(consistency(carmen), consistency(front_only));
 }
 
 }  // namespace

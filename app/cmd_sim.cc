@@ -128,6 +128,7 @@ struct Script {
 
 struct DriveArgs {
   std::string world = "floor", start = "corridor", waypoints, script, out;
+  std::string laser_phase;  // s per laser, "A,B" (empty: every laser scans at t = 0 mod its period)
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
@@ -152,7 +153,13 @@ Status RunDrive(const DriveArgs& a) {
   OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
   OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world, "--start"));
   const RobotDescription description;
-  OM_ASSIGN_OR_RETURN(auto model, sim::SimModel::FromWorld(world, description, {.seed = a.seed}));
+  sim::SimOptions sim_options{.seed = a.seed};
+  if (!a.laser_phase.empty()) {
+    OM_ASSIGN_OR_RETURN(sim_options.laser_phase_s, ParseNumbers(a.laser_phase, ',', "--laser-phase"));
+  }
+  Result<std::shared_ptr<const sim::SimModel>> made = sim::SimModel::FromWorld(world, description, sim_options);
+  if (!made.ok()) return InvalidArgument("drive: " + made.status().message());
+  const std::shared_ptr<const sim::SimModel> model = *made;
   sim::SimulatedRobot robot(model, start);
   OM_ASSIGN_OR_RETURN(std::unique_ptr<LogRecorder> rec, LogRecorder::Create(a.out));
   ClearanceSink clear;
@@ -358,6 +365,8 @@ void Add(CommandContext& ctx) {
   d->add_option("--script", drive->script, "velocity script YAML: steps: [{duration, linear, angular}]");
   d->add_option("--seconds", drive->seconds, "simulated time limit")->capture_default_str();
   d->add_option("--seed", drive->seed, "scenario seed")->capture_default_str();
+  d->add_option("--laser-phase", drive->laser_phase,
+                "s per laser, \"A,B\": delay of each laser's first scan (lasers on their own clocks)");
   d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();
   ctx.OnRun(d, [drive] { return RunDrive(*drive); });
 

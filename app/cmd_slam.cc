@@ -145,6 +145,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   run.info = {{"backend", a.backend},
               {"scans", st.scans},
               {"scans_ignored", st.scans_ignored},
+              {"scans_alone", st.scans_alone},
               {"odometry", st.odometry},
               {"reference_scans", run.slam->landmarks()},
               {"matches_tried", st.matches_tried},

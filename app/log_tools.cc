@@ -32,16 +32,23 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
   OM_ASSIGN_OR_RETURN(CarmenLog carmen, ReadCarmenLog(carmen_path));
   for (const std::string& p : carmen.problems) spdlog::warn("skipped {}", p);
   if (carmen.records.empty()) {
-    return InvalidArgument(carmen_path + ": no FLASER, RAWLASER1, ROBOTLASER1 or ODOM lines");
+    return InvalidArgument(carmen_path + ": no FLASER, RAWLASER1, ROBOTLASER1, RLASER, RAWLASER2, ROBOTLASER2 "
+                           "or ODOM lines");
   }
   OM_ASSIGN_OR_RETURN(LogWriter writer, LogWriter::Create(log_path));
   for (const LogRecord& r : carmen.records) OM_RETURN_IF_ERROR(writer.Write(r));
   OM_RETURN_IF_ERROR(writer.Close());
   spdlog::info("{}: {} lines, {} scans, {} odometry, {} skipped", carmen_path, carmen.lines,
                carmen.scans, carmen.odometry, carmen.problems.size());
+  if (carmen.rear_scans > 0) {
+    spdlog::info("{}: {} of the scans are the rear laser's ({} lines), combined with the front laser's",
+                 carmen_path, carmen.rear_scans, carmen.rear_laser_message);
+  }
   if (carmen.duplicate_scans_ignored > 0) {
-    spdlog::info("{}: read the {} lines; {} laser lines of other kinds repeat the same scans and "
-                 "were not read", carmen_path, carmen.laser_message, carmen.duplicate_scans_ignored);
+    spdlog::info("{}: read the {}{} lines; {} laser lines of other kinds repeat the same scans and "
+                 "were not read", carmen_path, carmen.laser_message,
+                 carmen.rear_laser_message.empty() ? "" : " and " + carmen.rear_laser_message,
+                 carmen.duplicate_scans_ignored);
   }
   if (carmen.nonfinite_ranges > 0) {
     spdlog::warn("{}: {} range readings were 'nan' or 'inf' (the first at {}): read as no return",
@@ -54,8 +61,8 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
                  carmen_path, carmen.repeated_scan_stamps, carmen.scans);
   }
   if (carmen.other_laser_scans_ignored > 0) {
-    spdlog::warn("{}: {} lines of other lasers (RLASER, RAWLASER2-4, ROBOTLASER2) were not read: the front "
-                 "laser only (robot/carmen_log.h says why)", carmen_path, carmen.other_laser_scans_ignored);
+    spdlog::warn("{}: {} lines of CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4) were not read: the front "
+                 "and rear lasers only", carmen_path, carmen.other_laser_scans_ignored);
   }
   return writer.records_written();
 }

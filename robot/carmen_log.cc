@@ -95,25 +95,48 @@ Pose2 MountingPose(const Pose2& X_OB, const Pose2& X_OL) {
 // writes them first).
 struct LogParams {
   double front_resolution_deg = 0;  // deg, PARAM laser_front_laser_resolution (0 = none)
+  double rear_resolution_deg = 0;   // deg, PARAM laser_rear_laser_resolution (0 = none)
+  double rear_offset_m = 0;         // m behind the base, PARAM robot_rearlaser_offset
 };
 
-void ParseParam(Tokens& t, LogParams* params) {
-  if (t.size() < 3 || t[1] != "laser_front_laser_resolution") return;
-  const double v = t.Num(2);
-  if (t.ok() && !(v > 0)) t.Fail("laser_front_laser_resolution must be positive");
-  if (t.ok()) params->front_resolution_deg = v;
+// The rear laser's mounting (see the header): the lines' two poses where
+// they tell one, else CARMEN's convention, facing backward `offset_m`
+// behind the base.
+Pose2 RearMountingPose(const std::optional<std::pair<Pose2, Pose2>>& X_OB_X_OL, const LogParams& params) {
+  if (X_OB_X_OL) {
+    const Pose2 X_BL = X_OB_X_OL->first.Between(X_OB_X_OL->second);
+    const bool same = std::hypot(X_BL.x, X_BL.y) < 1e-3 && std::abs(X_BL.theta) < 1e-3;
+    if (!same && std::hypot(X_BL.x, X_BL.y) <= 1.0) return X_BL;
+  }
+  return {-params.rear_offset_m, 0, std::numbers::pi};
 }
 
-void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, Parsed* out) {
+void ParseParam(Tokens& t, LogParams* params) {
+  if (t.size() < 3) return;
+  double* field = t[1] == "laser_front_laser_resolution" ? &params->front_resolution_deg
+                  : t[1] == "laser_rear_laser_resolution" ? &params->rear_resolution_deg
+                  : t[1] == "robot_rearlaser_offset"      ? &params->rear_offset_m
+                                                          : nullptr;
+  if (!field) return;
+  const double v = t.Num(2);
+  const bool resolution = field != &params->rear_offset_m;
+  if (t.ok() && resolution && !(v > 0)) t.Fail(t[1] + " must be positive");
+  if (t.ok() && !resolution && !(std::abs(v) <= 1.0)) t.Fail(t[1] + " must be within 1 m");
+  if (t.ok()) *field = v;
+}
+
+// FLASER, and RLASER (`rear`): one format.
+void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, bool rear, Parsed* out) {
   const int n = t.Count(1, 100000);
   if (!t.ok()) return;
   if (t.size() != static_cast<size_t>(n) + 11) {
-    t.Fail("FLASER with " + std::to_string(n) + " ranges needs " + std::to_string(n + 11) +
+    t.Fail(t[0] + " with " + std::to_string(n) + " ranges needs " + std::to_string(n + 11) +
            " fields, found " + std::to_string(t.size()));
     return;
   }
   LaserScan s;
-  const FlaserGeometry g = GuessFlaserGeometry(n, params.front_resolution_deg);
+  const FlaserGeometry g =
+      GuessFlaserGeometry(n, rear ? params.rear_resolution_deg : params.front_resolution_deg);
   s.angle_min = static_cast<float>(g.angle_min_rad);
   s.angle_increment = static_cast<float>(g.angle_increment_rad);
   s.range_min = static_cast<float>(o.range_min_m);
@@ -124,14 +147,16 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params,
   const size_t k = 2 + n;
   const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
   const Pose2 odom{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
-  s.X_BL = MountingPose(odom, X_OL);
+  s.X_BL = rear ? RearMountingPose(std::pair{odom, X_OL}, params) : MountingPose(odom, X_OL);
   s.stamp = Time::FromSeconds(t.Num(k + 6));
   out->odom = {s.stamp, odom};
   out->scan = std::move(s);
 }
 
-// RAWLASER1 and ROBOTLASER1 share their first part.
-void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* out) {
+// RAWLASERn and ROBOTLASERn share their first part; the rear laser's (`rear`,
+// n = 2) is mounted by RearMountingPose.
+void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, bool robot, bool rear,
+                   Parsed* out) {
   LaserScan s;
   s.angle_min = static_cast<float>(t.Num(2));
   const double res = t.Num(4);
@@ -144,7 +169,7 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* ou
   const size_t tail = rem_at + 1 + static_cast<size_t>(m);
   const size_t expected = tail + (robot ? 11 : 0) + 3;
   if (t.size() != expected) {
-    t.Fail(std::string(robot ? "ROBOTLASER1" : "RAWLASER1") + " needs " +
+    t.Fail(t[0] + " needs " +
            std::to_string(expected) + " fields, found " + std::to_string(t.size()));
     return;
   }
@@ -160,11 +185,12 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, bool robot, Parsed* ou
   if (robot) {
     const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
     const Pose2 X_OB{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
-    s.X_BL = MountingPose(X_OB, X_OL);
+    s.X_BL = rear ? RearMountingPose(std::pair{X_OB, X_OL}, params) : MountingPose(X_OB, X_OL);
     k += 11;
     s.stamp = Time::FromSeconds(t.Num(k));
     out->odom = {s.stamp, X_OB};
   } else {
+    if (rear) s.X_BL = RearMountingPose(std::nullopt, params);
     s.stamp = Time::FromSeconds(t.Num(k));
   }
   out->scan = std::move(s);
@@ -179,13 +205,16 @@ void ParseOdom(Tokens& t, Parsed* out) {
   out->odom = {Time::FromSeconds(t.Num(7)), pose};
 }
 
-// Laser line kinds, in the order of preference when a log holds several.
-enum LaserKind { kRobotLaser = 0, kFlaser = 1, kRawLaser = 2, kLaserKinds = 3 };
-constexpr const char* kLaserKindName[kLaserKinds] = {"ROBOTLASER1", "FLASER", "RAWLASER1"};
+// Laser line kinds, per laser in the order of preference when a log holds
+// several: the front laser's, then the rear laser's (kRearKinds on).
+enum LaserKind { kRobotLaser = 0, kFlaser = 1, kRawLaser = 2, kKindsPerLaser = 3, kLaserKinds = 6 };
+constexpr int kRearKinds = kKindsPerLaser;
+constexpr const char* kLaserKindName[kLaserKinds] = {"ROBOTLASER1", "FLASER", "RAWLASER1",
+                                                     "ROBOTLASER2", "RLASER", "RAWLASER2"};
 
 struct Stamped {
   LogRecord record;
-  int laser_kind;  // LaserKind of a scan; -1 for odometry
+  int laser_kind;  // LaserKind of a scan (+ kRearKinds for the rear laser's); -1 for odometry
   int nonfinite_ranges = 0;  // of a scan: readings "nan" or "inf" (no return)
   int64_t line = 0;          // of a scan: its line number
 };
@@ -214,6 +243,9 @@ FlaserGeometry GuessFlaserGeometry(int beams, double resolution_deg) {
 
 Status CarmenReadOptions::Validate() const {
   if (laser_id.empty()) return InvalidArgument("carmen laser_id is empty");
+  if (read_rear && (rear_laser_id.empty() || rear_laser_id == laser_id)) {
+    return InvalidArgument("carmen rear_laser_id must be set and differ from laser_id");
+  }
   if (!(wheel_base_m > 0)) return InvalidArgument("carmen wheel_base_m must be positive");
   if (!(flaser_range_max_m > range_min_m) || !(range_min_m >= 0)) {
     return InvalidArgument("carmen range limits must satisfy 0 <= range_min < flaser_range_max");
@@ -237,20 +269,26 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     Parsed p;
     const std::string& type = t[0];
     int laser_kind = -1;
-    if (type == "FLASER") {
-      ParseFlaser(t, options, params, &p);
+    const bool rear = type == "RLASER" || type == "RAWLASER2" || type == "ROBOTLASER2";
+    if (type == "FLASER" || type == "RLASER") {
+      if (rear && !options.read_rear) {
+        ++log.other_laser_scans_ignored;
+        continue;
+      }
+      ParseFlaser(t, options, params, rear, &p);
       laser_kind = kFlaser;
-    } else if (type == "RAWLASER1") {
-      ParseRawLaser(t, options, false, &p);
-      laser_kind = kRawLaser;
-    } else if (type == "ROBOTLASER1") {
-      ParseRawLaser(t, options, true, &p);
-      laser_kind = kRobotLaser;
+    } else if (type == "RAWLASER1" || type == "RAWLASER2" || type == "ROBOTLASER1" || type == "ROBOTLASER2") {
+      if (rear && !options.read_rear) {
+        ++log.other_laser_scans_ignored;
+        continue;
+      }
+      const bool robot = type[0] == 'R' && type[1] == 'O';
+      ParseRawLaser(t, options, params, robot, rear, &p);
+      laser_kind = robot ? kRobotLaser : kRawLaser;
     } else if (type == "ODOM") {
       if (!options.odom_lines) continue;
       ParseOdom(t, &p);
-    } else if (type == "RLASER" || type == "RAWLASER2" || type == "ROBOTLASER2" || type == "RAWLASER3" ||
-               type == "RAWLASER4") {
+    } else if (type == "RAWLASER3" || type == "RAWLASER4") {
       ++log.other_laser_scans_ignored;
       continue;
     } else if (type == "PARAM") {
@@ -270,20 +308,25 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       items.push_back({{"", o}, -1});
     }
     if (p.scan) {
-      items.push_back({{options.laser_id, std::move(*p.scan)}, laser_kind, t.nonfinite_ranges(), log.lines});
+      items.push_back({{rear ? options.rear_laser_id : options.laser_id, std::move(*p.scan)},
+                       laser_kind + (rear ? kRearKinds : 0), t.nonfinite_ranges(), log.lines});
     }
   }
   OM_RETURN_IF_ERROR(in->status());
-  // One kind of laser line only: the others repeat the same scans.
+  // One kind of line per laser only: the others repeat the same scans.
   int64_t per_kind[kLaserKinds] = {};
   for (const Stamped& s : items) {
     if (s.laser_kind >= 0) ++per_kind[s.laser_kind];
   }
-  int chosen = 0;
-  while (chosen + 1 < kLaserKinds && per_kind[chosen] == 0) ++chosen;
-  if (per_kind[chosen] > 0) log.laser_message = kLaserKindName[chosen];
+  int chosen[2] = {0, kRearKinds};  // front, rear
+  for (int& c : chosen) {
+    const int last = c + kKindsPerLaser - 1;
+    while (c < last && per_kind[c] == 0) ++c;
+  }
+  if (per_kind[chosen[0]] > 0) log.laser_message = kLaserKindName[chosen[0]];
+  if (per_kind[chosen[1]] > 0) log.rear_laser_message = kLaserKindName[chosen[1]];
   std::erase_if(items, [&](const Stamped& s) {
-    const bool other = s.laser_kind >= 0 && s.laser_kind != chosen;
+    const bool other = s.laser_kind >= 0 && s.laser_kind != chosen[s.laser_kind >= kRearKinds];
     log.duplicate_scans_ignored += other;
     if (!other && s.nonfinite_ranges > 0) {
       if (log.nonfinite_ranges == 0) log.first_nonfinite_range = path + ":" + std::to_string(s.line);
@@ -298,11 +341,13 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
                    [](const Stamped& a, const Stamped& b) { return a.record.stamp() < b.record.stamp(); });
   // Wheel distances from consecutive odometry poses.
   std::optional<Pose2> previous;
-  std::optional<Time> previous_scan;
+  std::optional<Time> previous_scan[2];  // front, rear
   for (Stamped& s : items) {
     if (s.laser_kind >= 0) {
-      log.repeated_scan_stamps += previous_scan == s.record.stamp();
-      previous_scan = s.record.stamp();
+      std::optional<Time>& last = previous_scan[s.laser_kind >= kRearKinds];
+      log.repeated_scan_stamps += last == s.record.stamp();
+      last = s.record.stamp();
+      log.rear_scans += s.laser_kind >= kRearKinds;
     }
     if (auto* o = std::get_if<Odometry>(&s.record.data)) {
       if (previous) {

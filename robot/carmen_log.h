@@ -1,10 +1,11 @@
 // Reader for CARMEN text logs (Radish data sets, Kümmerle et al. 2009
-// benchmarks): FLASER, RAWLASER1, ROBOTLASER1 and ODOM lines become LaserScan
-// and Odometry records, time-ordered, so a CARMEN log replays through the same
+// benchmarks): FLASER, RAWLASER1, ROBOTLASER1 and ODOM lines, and the rear
+// laser's RLASER, RAWLASER2 and ROBOTLASER2 lines, become LaserScan and
+// Odometry records, time-ordered, so a CARMEN log replays through the same
 // SensorSink as a simulator or a robot.
 //
 // Line formats (ipc_timestamp is used as the stamp):
-//   FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_ts host logger_ts
+//   FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_ts host logger_ts   (RLASER: the same)
 //   ODOM x y theta tv rv accel ipc_ts host logger_ts
 //   RAWLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm ipc_ts host logger_ts
 //   ROBOTLASER1 type start fov res max_range acc rem_mode n r1..rn m rem1..remm
@@ -17,14 +18,20 @@
 // One laser, several messages: a CARMEN logger writes each front-laser scan as
 // RAWLASER1 and ROBOTLASER1 (converted logs add FLASER). When a log holds more
 // than one of these kinds, only one is read (ROBOTLASER1, else FLASER, else
-// RAWLASER1) so that no scan is used twice; the others are counted.
-// The front laser only: the rear laser's lines (RLASER, RAWLASER2,
-// ROBOTLASER2) and those of CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4)
-// are counted, not read.
-// Their mounting cannot be told from a corrected log, whose lines repeat one
-// pose in both pose fields (a rear laser read as mounted at the base, facing
-// forward, would spoil every scan it is combined with).
-// PARAM robot_frontlaser_offset is not applied either: the laser pose in the
+// RAWLASER1) so that no scan is used twice; the others are counted. The rear
+// laser likewise (ROBOTLASER2, else RLASER, else RAWLASER2).
+// The rear laser's scans get `rear_laser_id` (the SLAM combines the two into
+// one 360-degree scan, motion-compensated by the odometry: nav/slam/ekf_slam.h).
+// Its mounting X_BL comes from the lines' two poses (laser and robot) where
+// they differ: a raw log from CARMEN's robot module, which writes the rear
+// laser pose as the robot pose turned by pi and moved `robot_rearlaser_offset`
+// along that heading (robot_laser.c, construct_laser_message). A corrected log
+// repeats one pose in both fields, and RAWLASER2 has none: there CARMEN's own
+// convention is applied, facing backward, PARAM robot_rearlaser_offset metres
+// behind the base (0 without the PARAM). Read as mounted at the base facing
+// forward, the rear scan would spoil every scan it is combined with.
+// CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4) are counted, not read.
+// PARAM robot_frontlaser_offset is not applied: the laser pose in the
 // lines is what places the scans. In the corrected FR079 log (PARAM -0.04 m,
 // the two poses of every line equal), applying it made the map worse against
 // the corrected poses: relations 0.0279 -> 0.0288 m and ATE 0.074 -> 0.087 m
@@ -46,7 +53,9 @@
 namespace omnimerge {
 
 struct CarmenReadOptions {
-  std::string laser_id = "laser_front";  // sensor id given to the scans
+  std::string laser_id = "laser_front";  // sensor id given to the front laser's scans
+  std::string rear_laser_id = "laser_rear";  // ... and to the rear laser's (RLASER, RAWLASER2, ROBOTLASER2)
+  bool read_rear = true;                  // false: the rear laser's lines are counted, not read
   double wheel_base_m = 0.33;            // m, for left/right reconstruction
   double flaser_range_max_m = 80.0;      // m; FLASER readings at or above are no-return
   double range_min_m = 0.02;             // m; readings below are no-return (error codes)
@@ -81,14 +90,16 @@ struct CarmenLog {
                                       // coarsely, 1.13486e+09, have hundreds of lines on one stamp)
   std::vector<std::string> problems;  // "path:line: why" for every skipped line
   int64_t lines = 0;                  // lines read
-  int64_t scans = 0;
   int64_t odometry = 0;
+  int64_t scans = 0;                  // of both lasers
+  int64_t rear_scans = 0;             // of them, the rear laser's
   std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
+  std::string rear_laser_message;     // the rear laser's: RLASER, ROBOTLASER2 or RAWLASER2 ("" = none)
   int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
-  int64_t other_laser_scans_ignored = 0;  // RLASER, RAWLASER2-4, ROBOTLASER2 lines (not read, see above)
+  int64_t other_laser_scans_ignored = 0;  // RAWLASER3-4 lines, and the rear's without read_rear (not read)
   int64_t nonfinite_ranges = 0;         // "nan" / "inf" range readings, read as no return
   std::string first_nonfinite_range;    // "path:line" of the first of them
-  int64_t repeated_scan_stamps = 0;     // scans stamped like the scan before them
+  int64_t repeated_scan_stamps = 0;     // scans stamped like the same laser's scan before them
 };
 
 Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions& options = {});

@@ -157,18 +157,76 @@ TEST(CarmenLog, FlaserResolutionParamAppliesToTheLinesAfterIt) {
   EXPECT_NE(log->problems[0].find(":4: PARAM"), std::string::npos) << log->problems[0];
 }
 
-TEST(CarmenLog, LinesOfTheOtherLasersAreCountedNotRead) {
+// The rear laser's three line kinds hold the same scans: one is read (ROBOTLASER2
+// here), as the rear laser; lasers 3 and 4 are counted; without read_rear the
+// rear lines are counted too.
+TEST(CarmenLog, RearLaserLinesAreReadOnceAsTheRearLaser) {
   const std::string path = Write("omnimerge_carmen_rear.clf",
       "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 h 1.0\n"
       "RLASER 3 2 2 2 0 0 3.1415926 0 0 0 1.01 h 1.01\n"
-      "RAWLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 1.02 h 1.02\n"
-      "ROBOTLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 0 0 3.14 0 0 3.14 0 0 0.5 0.5 0 1.03 h 1.03\n");
+      "RAWLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 1.01 h 1.01\n"
+      "ROBOTLASER2 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 0 0 3.14 0 0 3.14 0 0 0.5 0.5 0 1.01 h 1.01\n"
+      "RAWLASER3 0 -1.57 3.14 1.57 30 0.01 0 3 2 2 2 0 1.03 h 1.03\n");
   auto log = ReadCarmenLog(path);
   ASSERT_TRUE(log.ok()) << log.status().message();
-  EXPECT_EQ(log->scans, 1);
-  EXPECT_EQ(log->odometry, 1);
-  EXPECT_EQ(log->other_laser_scans_ignored, 3);
   EXPECT_TRUE(log->problems.empty());
+  EXPECT_EQ(log->scans, 2);
+  EXPECT_EQ(log->rear_scans, 1);
+  EXPECT_EQ(log->laser_message, "FLASER");
+  EXPECT_EQ(log->rear_laser_message, "ROBOTLASER2");
+  EXPECT_EQ(log->duplicate_scans_ignored, 2);
+  EXPECT_EQ(log->other_laser_scans_ignored, 1);
+  std::vector<std::string> ids;
+  for (const LogRecord& r : log->records) {
+    if (std::holds_alternative<LaserScan>(r.data)) ids.push_back(r.sensor_id);
+  }
+  EXPECT_EQ(ids, (std::vector<std::string>{"laser_front", "laser_rear"}));
+  auto front_only = ReadCarmenLog(path, {.read_rear = false});
+  ASSERT_TRUE(front_only.ok());
+  EXPECT_EQ(front_only->scans, 1);
+  EXPECT_EQ(front_only->other_laser_scans_ignored, 4);
+}
+
+// Where the rear laser sits: a raw log's two poses tell (CARMEN's robot module
+// turns the robot pose by pi and moves it robot_rearlaser_offset along that
+// heading); a corrected log's equal poses, and RAWLASER2's none, get CARMEN's
+// convention with the PARAM's offset.
+TEST(CarmenLog, RearLaserMountingFromItsPosesElseCarmensConvention) {
+  // The robot at (1, 2) facing +y; the rear laser 0.2 m behind it, facing -y.
+  const std::string raw = Write("omnimerge_carmen_rear_raw.clf",
+      "RLASER 2 1.0 1.0 1.0 1.8 -1.5707963 1.0 2.0 1.5707963 5.0 host 5.0\n");
+  auto a = ReadCarmenLog(raw);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_EQ(a->rear_scans, 1);
+  const auto& s = std::get<LaserScan>(a->records[1].data);
+  EXPECT_NEAR(s.X_BL.x, -0.2, 1e-6);
+  EXPECT_NEAR(s.X_BL.y, 0.0, 1e-6);
+  EXPECT_NEAR(std::abs(s.X_BL.theta), std::numbers::pi, 1e-6);
+  const std::string corrected = Write("omnimerge_carmen_rear_corrected.clf",
+      "PARAM robot_rearlaser_offset 0.15 nohost 0\n"
+      "RLASER 2 1.0 1.0 1.0 2.0 1.5707963 1.0 2.0 1.5707963 5.0 host 5.0\n");
+  const std::string no_pose = Write("omnimerge_carmen_rear_rawlaser2.clf",
+      "PARAM robot_rearlaser_offset 0.15 nohost 0\n"
+      "RAWLASER2 0 -1.57 3.14 1.57 30 0.01 0 2 1 1 0 6.0 h 6.0\n");
+  for (const std::string& path : {corrected, no_pose}) {
+    auto b = ReadCarmenLog(path);
+    ASSERT_TRUE(b.ok()) << b.status().message();
+    EXPECT_TRUE(b->problems.empty());
+    ASSERT_EQ(b->rear_scans, 1) << path;
+    for (const LogRecord& r : b->records) {
+      const auto* scan = std::get_if<LaserScan>(&r.data);
+      if (!scan) continue;
+      EXPECT_NEAR(scan->X_BL.x, -0.15, 1e-9) << path;
+      EXPECT_EQ(scan->X_BL.y, 0.0);
+      EXPECT_NEAR(scan->X_BL.theta, std::numbers::pi, 1e-9);
+    }
+  }
+  // A PARAM no robot could have is a bad line, named.
+  auto c = ReadCarmenLog(Write("omnimerge_carmen_rear_param.clf", "PARAM robot_rearlaser_offset 7 h 0\n"));
+  ASSERT_TRUE(c.ok());
+  ASSERT_EQ(c->problems.size(), 1u);
+  EXPECT_NE(c->problems[0].find(":1: PARAM: robot_rearlaser_offset must be within 1 m"), std::string::npos)
+      << c->problems[0];
 }
 
 TEST(CarmenLog, RealUrgScansWrittenAsFlaserKeepTheirGeometry) {

@@ -10,6 +10,16 @@
 namespace omnimerge::nav {
 namespace {
 
+// Wheel distances a broken message would not give (not finite, or over 10 m).
+bool UsableOdometry(const Odometry& o) {
+  return std::isfinite(o.left_m) && std::isfinite(o.right_m) && std::abs(o.left_m) <= 10 &&
+         std::abs(o.right_m) <= 10;
+}
+
+// The base's motion along an arc of length ds (m) turning dth (rad): X_PC in
+// the previous base frame.
+Pose2 Arc(double ds, double dth) { return {ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth}; }
+
 // Covariance of the inverse pose: J * C * J^T with J = d inv(p) / d p, (x, y, theta).
 Eigen::Matrix3d InverseJacobian(const Pose2& p) {
   const double c = std::cos(p.theta), s = std::sin(p.theta);
@@ -289,13 +299,36 @@ void EkfSlam::AddOdometry(const Odometry& odometry) {
     undecided_.emplace_back(odometry);
     return;
   }
+  AddOdometryDecided(odometry);
+}
+
+void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
+  if (UsableOdometry(odometry)) {
+    const double b = options_.odometry.wheel_base_m;
+    X_OB_arrival_ = X_OB_arrival_ * Arc(0.5 * (odometry.left_m + odometry.right_m),
+                                        (odometry.right_m - odometry.left_m) / b);
+    const double dt = odometry_stamp_ ? (odometry.stamp - *odometry_stamp_).seconds() : 0;
+    const bool rate = dt > 0 && dt <= kOdometryExtrapolationS;
+    odometry_speed_mps_ = rate ? 0.5 * (odometry.left_m + odometry.right_m) / dt : 0;
+    odometry_turn_radps_ = rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0;
+    odometry_stamp_ = odometry.stamp;
+  }
+  if (held_primary_) {
+    held_odometry_.push_back(odometry);
+    return;
+  }
   AddOdometryNow(odometry);
+}
+
+Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
+  const double dt = odometry_stamp_ ? (stamp - *odometry_stamp_).seconds() : 0;
+  if (!(std::abs(dt) <= kOdometryExtrapolationS)) return X_OB_arrival_;  // its speed is stale
+  return X_OB_arrival_ * Arc(odometry_speed_mps_ * dt, odometry_turn_radps_ * dt);
 }
 
 void EkfSlam::AddOdometryNow(const Odometry& odometry) {
   ++stats_.odometry;
-  if (!std::isfinite(odometry.left_m) || !std::isfinite(odometry.right_m) ||
-      std::abs(odometry.left_m) > 10 || std::abs(odometry.right_m) > 10) {
+  if (!UsableOdometry(odometry)) {
     ++stats_.scans_ignored;  // a broken odometry message: skipped, never fused
     return;
   }
@@ -390,7 +423,7 @@ void EkfSlam::TrackOdometry(double dl, double dr) {
                           w.right_var_per_m * std::abs(dr) + w.floor_var,
                           w.base_var_per_m * std::abs(ds) + w.floor_var);
   // Odometry frame pose and the step covariance since the last node, for the graph.
-  const Pose2 step{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
+  const Pose2 step = Arc(ds, dth);
   Eigen::Matrix3d Gl;  // d(step x, y, theta) / d(left, right, base)
   {
     const double c = std::cos(0.5 * dth), s = std::sin(0.5 * dth);
@@ -925,13 +958,18 @@ void EkfSlam::Decide(int mode) {
     if (const auto* sc = std::get_if<0>(&q)) {
       AddScanDecided(sc->first, sc->second);
     } else {
-      AddOdometryNow(std::get<1>(q));
+      AddOdometryDecided(std::get<1>(q));
     }
   }
 }
 
 void EkfSlam::EndOfInput() {
   if (mode_ == 0 && !undecided_.empty()) Decide(1);
+  if (held_primary_) ReleaseHeld(nullptr);
+  if (last_secondary_) {
+    ++stats_.scans_ignored;
+    last_secondary_.reset();
+  }
 }
 
 void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
@@ -940,35 +978,72 @@ void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
       ++stats_.scans_ignored;
       return;
     }
-    auto p = PrepareScan(scan, options_.prep);
-    if (!p.ok()) {
-      ++stats_.scans_ignored;
-      return;
-    }
-    ProcessScan(scan.stamp, *p);
+    ProcessAlone(scan);
     return;
   }
-  pending_scans_[std::string(id)] = scan;
-  if (pending_scans_.size() < 2) return;
-  const LaserScan& a = pending_scans_.begin()->second;
-  const LaserScan& b = std::next(pending_scans_.begin())->second;
-  if (std::abs((a.stamp - b.stamp).seconds()) > options_.pair_max_dt_s) {
-    // Too far apart: keep only the newest.
-    const std::string keep(id);
-    LaserScan newest = pending_scans_[keep];
-    pending_scans_.clear();
-    pending_scans_[keep] = std::move(newest);
+  const auto near = [&](const ArrivedScan& a) {
+    return std::abs((scan.stamp - a.scan.stamp).seconds()) <= options_.pair_max_dt_s;
+  };
+  ArrivedScan arrived{scan, OdometryPoseAt(scan.stamp)};
+  if (id == options_.lasers.front()) {
+    if (held_primary_) ReleaseHeld(nullptr);
+    if (last_secondary_ && near(*last_secondary_)) {
+      ProcessPair(arrived, std::move(*last_secondary_));
+      last_secondary_.reset();
+      return;
+    }
+    if (last_secondary_) {
+      ++stats_.scans_ignored;
+      last_secondary_.reset();
+    }
+    held_primary_ = std::move(arrived);
+    return;
+  }
+  // The other laser: the held primary's partner, or kept for the next primary.
+  if (held_primary_) {
+    if (near(*held_primary_)) {
+      ReleaseHeld(&arrived);
+      return;
+    }
+    ReleaseHeld(nullptr);
+  }
+  if (last_secondary_) ++stats_.scans_ignored;
+  last_secondary_ = std::move(arrived);
+}
+
+void EkfSlam::ProcessAlone(const LaserScan& scan) {
+  auto p = PrepareScan(scan, options_.prep);
+  if (!p.ok()) {
     ++stats_.scans_ignored;
     return;
   }
-  auto c = CombineScans({&a, &b}, options_.prep);
-  const Time stamp = std::max(a.stamp, b.stamp);
-  pending_scans_.clear();
+  ProcessScan(scan.stamp, *p);
+}
+
+void EkfSlam::ProcessPair(const ArrivedScan& primary, ArrivedScan secondary) {
+  // The secondary's mounting in the primary's base frame: the odometry
+  // between the two arrivals, X_BpL = (X_OBp^-1 X_OBs) X_BsL.
+  secondary.scan.X_BL = primary.X_OB.Between(secondary.X_OB) * secondary.scan.X_BL;
+  auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep);
   if (!c.ok()) {
     ++stats_.scans_ignored;
     return;
   }
-  ProcessScan(stamp, *c);
+  ProcessScan(primary.scan.stamp, *c);
+}
+
+void EkfSlam::ReleaseHeld(ArrivedScan* partner) {
+  const ArrivedScan primary = std::move(*held_primary_);
+  held_primary_.reset();
+  if (partner) {
+    ProcessPair(primary, std::move(*partner));
+  } else {
+    ++stats_.scans_alone;
+    ProcessAlone(primary.scan);
+  }
+  std::vector<Odometry> odometry;
+  odometry.swap(held_odometry_);
+  for (const Odometry& o : odometry) AddOdometryNow(o);
 }
 
 }  // namespace omnimerge::nav

@@ -146,6 +146,23 @@
 // EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
 // and hardware. Scans of the configured lasers are combined into one
 // 360-degree scan when two are configured and both arrive.
+//
+// Two lasers that are not triggered together (two URG-04LX each on its own
+// clock; a CARMEN log's front and rear lasers) scan from different poses when
+// the robot moves. The pair is combined in the first laser's (`lasers[0]`,
+// the primary) base frame at its stamp: the other scan's mounting is moved by
+// the odometry between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL. Each
+// scan's X_OB is the odometry integrated from the wheel distances in arrival
+// order, moved on from the newest odometry message to the scan's stamp at
+// that message's speed (within `kOdometryExtrapolationS` of it: a simulator or a
+// robot sends odometry at 10 Hz, so a laser scanning between two messages
+// has none of its own; a CARMEN log's laser lines carry theirs). A primary scan
+// waits for the other laser's next scan up to `pair_max_dt_s`; the odometry
+// that arrives meanwhile is held and applied after the combined scan, so the
+// filter processes it at the primary's time and stamp (the stamps the
+// relations of a CARMEN log are given on). A primary scan without a partner
+// within `pair_max_dt_s` either side is processed alone (`scans_alone`); a
+// scan of the other laser without one is dropped (`scans_ignored`).
 #pragma once
 
 #include <Eigen/Core>
@@ -183,7 +200,7 @@ struct WheelNoise {
 
 struct EkfSlamOptions {
   std::vector<std::string> lasers = {"laser_front", "laser_rear"};  // used sensors; two = combined
-  double pair_max_dt_s = 0.06;         // s, front/rear scans further apart are not combined
+  double pair_max_dt_s = 0.06;         // s, front/rear scans further apart are not combined (see above)
   WheelNoise odometry;
   ScanPrepOptions prep;
   PsmOptions psm;
@@ -311,6 +328,7 @@ struct LoopClosureAttempt {
 
 struct EkfSlamStats {
   int64_t scans = 0, scans_ignored = 0, odometry = 0;
+  int64_t scans_alone = 0;         // primary scans processed without the other laser's (two lasers)
   int64_t matches_tried = 0, matches_ok = 0, matches_gated = 0;
   int64_t matches_checked = 0;    // loop re-observations tested for a rival (unique_loop_reobservations) ...
   int64_t matches_ambiguous = 0;  // ... and refused for one
@@ -474,8 +492,19 @@ class EkfSlam : public SensorSink {
   Pose2 pose_at_last_update_;
   double travel_since_update_ = 0;   // m
   double turn_since_update_ = 0;     // rad
-  // Pairing of front/rear scans.
-  std::map<std::string, LaserScan, std::less<>> pending_scans_;
+  // Pairing of front/rear scans (see "Two lasers" above).
+  struct ArrivedScan {
+    LaserScan scan;
+    Pose2 X_OB;  // odometry pose at its arrival (X_OB_arrival_ then)
+  };
+  Pose2 X_OB_arrival_;  // odometry integrated in arrival order (ahead of X_OB_ while a scan is held)
+  std::optional<Time> odometry_stamp_;  // of the newest usable odometry message
+  double odometry_speed_mps_ = 0, odometry_turn_radps_ = 0;  // m/s, rad/s of its step
+  static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved
+  Pose2 OdometryPoseAt(Time stamp) const;  // X_OB_arrival_ moved on to `stamp` (see above)
+  std::optional<ArrivedScan> held_primary_;    // waiting for the other laser's next scan
+  std::optional<ArrivedScan> last_secondary_;  // the other laser's newest scan, not yet combined
+  std::vector<Odometry> held_odometry_;        // arrived while held_primary_ waits; applied after it
   std::vector<std::string> seen_lasers_;
   int mode_ = 0;  // 0 undecided, 1 single laser, 2 combined
   int scans_before_mode_ = 0;
@@ -484,7 +513,12 @@ class EkfSlam : public SensorSink {
   std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> undecided_;
   void Decide(int mode);  // sets mode_ and replays undecided_
   void AddScanDecided(std::string_view sensor_id, const LaserScan& scan);
+  void AddOdometryDecided(const Odometry& odometry);  // arrival pose; held or applied
   void AddOdometryNow(const Odometry& odometry);
+  void ProcessAlone(const LaserScan& scan);          // one laser's scan, prepared and processed
+  void ProcessPair(const ArrivedScan& primary, ArrivedScan secondary);  // combined in primary's frame
+  // held_primary_ processed with `partner` (nullptr: alone), then the odometry held with it.
+  void ReleaseHeld(ArrivedScan* partner);
 };
 
 }  // namespace omnimerge::nav

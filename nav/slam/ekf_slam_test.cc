@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -32,11 +33,21 @@ struct Drive {
   double odom_only_final_error = 0;
 };
 
+// Which lasers RunLoop feeds, and when the rear one scans.
+enum class Rear {
+  kNone,              // the front laser only
+  kWithFront,         // front and rear scan together
+  kLeadsFront,        // the rear scans half a step (50 ms) before the front, and arrives then
+  kLeadsFrontLate,    // ... but arrives with the front scan, after the odometry of the half step
+  kLeadsFrontMisstamped,  // ... late and stamped like the front: no clock tells it apart
+};
+
 // Drives a rectangle loop around the central block `laps` times; scans at
 // every 5 cm / small turn step, odometry noise drawn from the filter's own
 // wheel model (left/right distance and wheel separation). `after_step(k)`,
-// when given, runs after step k's scans.
-Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, bool combined,
+// when given, runs after step k's scans. With the rear laser leading, each
+// step is driven as two halves with an odometry message each.
+Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, Rear rear,
               const std::function<void(int)>& after_step = nullptr) {
   std::mt19937 rng(seed);
   const WheelNoise& wn = slam.options().odometry;
@@ -47,7 +58,7 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, b
   d.start = truth;
   const double b = wn.wheel_base_m;
   int64_t t_ns = 0;
-  auto step = [&](double ds, double dth) {
+  const auto move = [&](double ds, double dth, int64_t dt_ns) {
     truth = truth * Pose2{ds * std::cos(dth / 2), ds * std::sin(dth / 2), dth};
     // Encoders see the wheel travel of the true (noisy) wheel separation,
     // plus noise on each wheel: the filter's error model.
@@ -58,19 +69,31 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, b
     const double mds = (dl + dr) / 2, mdth = (dr - dl) / b;
     odo = odo * Pose2{mds * std::cos(mdth / 2), mds * std::sin(mdth / 2), mdth};
     Odometry o;
-    t_ns += 100'000'000;
+    t_ns += dt_ns;
     o.stamp = Time::FromNanoseconds(t_ns);
     o.left_m = dl;
     o.right_m = dr;
     o.X_OB = odo;
-    slam.AddOdometry(o);
-    LaserScan f = testing::CastScan(room, truth, testing::UrgFront(), rng);
-    f.stamp = o.stamp;
-    slam.AddScan("laser_front", f);
-    if (combined) {
-      LaserScan r = testing::CastScan(room, truth, testing::UrgRear(), rng);
-      r.stamp = o.stamp;
-      slam.AddScan("laser_rear", r);
+    return o;
+  };
+  const auto cast = [&](const testing::LaserModel& laser) {
+    LaserScan s = testing::CastScan(room, truth, laser, rng);
+    s.stamp = Time::FromNanoseconds(t_ns);
+    return s;
+  };
+  auto step = [&](double ds, double dth) {
+    if (rear != Rear::kNone && rear != Rear::kWithFront) {
+      slam.AddOdometry(move(ds / 2, dth / 2, 50'000'000));
+      LaserScan r = cast(testing::UrgRear());
+      if (rear == Rear::kLeadsFront) slam.AddScan("laser_rear", r);
+      slam.AddOdometry(move(ds / 2, dth / 2, 50'000'000));
+      if (rear == Rear::kLeadsFrontMisstamped) r.stamp = Time::FromNanoseconds(t_ns);
+      if (rear != Rear::kLeadsFront) slam.AddScan("laser_rear", r);
+      slam.AddScan("laser_front", cast(testing::UrgFront()));
+    } else {
+      slam.AddOdometry(move(ds, dth, 100'000'000));
+      slam.AddScan("laser_front", cast(testing::UrgFront()));
+      if (rear == Rear::kWithFront) slam.AddScan("laser_rear", cast(testing::UrgRear()));
     }
     d.truth.push_back(truth);
     if (after_step) after_step(static_cast<int>(d.truth.size()) - 1);
@@ -101,7 +124,7 @@ TEST(EkfSlam, ScansWhileDecidingSingleOrCombinedAreNotLost) {
   EkfSlamOptions o = TestOptions(true);
   auto slam = EkfSlam::Create(o);
   ASSERT_TRUE(slam.ok());
-  const Drive d = RunLoop(*slam, LoopRoom(), 1, 7, /*combined=*/false);
+  const Drive d = RunLoop(*slam, LoopRoom(), 1, 7, Rear::kNone);
   ASSERT_EQ(slam->nodes().size(), d.truth.size());
   for (size_t k = 0; k < 8; ++k) {
     // 5 cm steps, odometry noise of the filter's own wheel model: millimetres.
@@ -136,7 +159,7 @@ TEST(EkfSlam, AnInputShorterThanTheLaserDecisionIsProcessedAtItsEnd) {
 void CheckLoop(bool combined) {
   auto slam = EkfSlam::Create(TestOptions(combined));
   ASSERT_TRUE(slam.ok());
-  const Drive d = RunLoop(*slam, LoopRoom(), 2, 42, combined);
+  const Drive d = RunLoop(*slam, LoopRoom(), 2, 42, combined ? Rear::kWithFront : Rear::kNone);
   ASSERT_EQ(slam->nodes().size(), d.truth.size());
   // The map frame is where the filter started: compare in that frame.
   const Pose2 X_WM = d.start;
@@ -169,6 +192,88 @@ void CheckLoop(bool combined) {
   EXPECT_TRUE(P.allFinite());
   EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_GT(P.diagonal().minCoeff(), 0);
+}
+
+
+// Two lasers on their own clocks: the rear scans 50 ms before the front, while
+// the robot drives 2.5 cm or turns 2.5 degrees (4 m away: 17 cm). The filter
+// moves the rear scan by the odometry between the two and files the pair at
+// the front's stamp: the odometry integrated to each scan's arrival, or, for
+// a rear scan that arrives after the next odometry message, that pose moved
+// back to its stamp at the message's speed. The control is the late rear scan
+// stamped like the front: it is combined as if taken where the front was.
+TEST(EkfSlam, TwoLasersScanningApartAreCombinedWhereEachScanned) {
+  struct Sum {
+    double mean_error = 0;  // m, mean over scans, summed over seeds
+    int64_t matches_ok = 0;
+  };
+  std::map<Rear, Sum> sums;
+  for (const Rear rear : {Rear::kWithFront, Rear::kLeadsFront, Rear::kLeadsFrontLate,
+                          Rear::kLeadsFrontMisstamped}) {
+    for (const uint32_t seed : {42u, 43u, 44u, 45u, 46u, 47u}) {
+      auto slam = EkfSlam::Create(TestOptions(true));
+      ASSERT_TRUE(slam.ok());
+      const Drive d = RunLoop(*slam, LoopRoom(), 2, seed, rear);
+      slam->EndOfInput();
+      // Every pair combined, on the front's stamp (the drive's 100 ms steps).
+      ASSERT_EQ(slam->nodes().size(), d.truth.size());
+      EXPECT_EQ(slam->stats().scans_alone, 0);
+      EXPECT_EQ(slam->stats().scans_ignored, 0);
+      double sum = 0;
+      for (size_t k = 0; k < d.truth.size(); ++k) {
+        ASSERT_EQ(slam->nodes()[k].stamp.nanoseconds(), 100'000'000LL * static_cast<int64_t>(k + 1));
+        sum += TranslationDistance(slam->nodes()[k].X_MB, d.start.Between(d.truth[k]));
+      }
+      sums[rear].mean_error += sum / d.truth.size();
+      sums[rear].matches_ok += slam->stats().matches_ok;
+    }
+  }
+  const Sum& together = sums[Rear::kWithFront];
+  const Sum& apart = sums[Rear::kLeadsFront];
+  const Sum& late = sums[Rear::kLeadsFrontLate];
+  const Sum& control = sums[Rear::kLeadsFrontMisstamped];
+  // Measured (six seeds, mean error summed): together 0.158 m, 1773 matches;
+  // apart 0.179 m, 1720; late the same; the control 0.481 m, 1208. The
+  // drives' odometry noise differs (halves drawn apart), so the bounds leave
+  // room for that.
+  EXPECT_LT(apart.mean_error, 1.5 * together.mean_error);
+  EXPECT_GT(apart.matches_ok, 0.9 * together.matches_ok);
+  EXPECT_LT(late.mean_error, 1.2 * apart.mean_error);
+  EXPECT_GT(late.matches_ok, 0.95 * apart.matches_ok);
+  EXPECT_GT(control.mean_error, 2 * apart.mean_error);
+  EXPECT_LT(control.matches_ok, 0.8 * apart.matches_ok);
+}
+
+// A primary (front) scan whose partner does not come within pair_max_dt is
+// processed alone; a rear scan without a partner is dropped; none of this
+// holds a scan back past the end of input.
+TEST(EkfSlam, AFrontScanWithoutARearPartnerIsProcessedAlone) {
+  auto slam = EkfSlam::Create(TestOptions(true));
+  ASSERT_TRUE(slam.ok());
+  std::mt19937 rng(5);
+  const PolygonRoom room = LoopRoom();
+  const Pose2 at{-2.2, -1.7, 0};
+  int64_t t_ms = 0;
+  const auto scan = [&](const char* id, const testing::LaserModel& laser, int64_t dt_ms) {
+    t_ms += dt_ms;
+    LaserScan s = testing::CastScan(room, at, laser, rng);
+    s.stamp = Time::FromNanoseconds(t_ms * 1'000'000);
+    slam->AddScan(id, s);
+  };
+  for (int k = 0; k < 3; ++k) {  // paired: 3 nodes
+    scan("laser_front", testing::UrgFront(), 100);
+    scan("laser_rear", testing::UrgRear(), 20);
+  }
+  scan("laser_front", testing::UrgFront(), 100);  // alone: the next rear is 80 ms later
+  scan("laser_rear", testing::UrgRear(), 80);     // ... and 20 ms before the next front: its partner
+  scan("laser_front", testing::UrgFront(), 20);
+  scan("laser_rear", testing::UrgRear(), 200);    // no front within 60 ms: dropped
+  scan("laser_front", testing::UrgFront(), 200);  // alone, held until the input ends
+  EXPECT_EQ(slam->nodes().size(), 5u);
+  slam->EndOfInput();
+  EXPECT_EQ(slam->nodes().size(), 6u);
+  EXPECT_EQ(slam->stats().scans_alone, 2);
+  EXPECT_EQ(slam->stats().scans_ignored, 1);
 }
 
 TEST(EkfSlam, TwoLapsAroundABlockWithOneLaser) { CheckLoop(false); }
@@ -207,7 +312,7 @@ TEST(EkfSlam, MapTrajectoryCarriesLaterCorrectionsBackToEarlierScans) {
     o.odometry.base_var_per_m *= 10;
     auto slam = EkfSlam::Create(o);
     ASSERT_TRUE(slam.ok());
-    const Drive d = RunLoop(*slam, LoopRoom(), 2, seed, false);
+    const Drive d = RunLoop(*slam, LoopRoom(), 2, seed, Rear::kNone);
     const std::vector<TimedPose> map = slam->MapTrajectory();
     ASSERT_EQ(map.size(), d.truth.size());
     filtered += RelationsError(d, [&](size_t k) { return slam->nodes()[k].X_MB; });
@@ -290,7 +395,7 @@ TEST(EkfSlam, TheStepsOwnScanPairIsNotFusedTwice) {
     o.skip_step_reference = skip;
     auto slam = EkfSlam::Create(o);
     EXPECT_TRUE(slam.ok());
-    RunLoop(*slam, LoopRoom(), 1, 5, /*combined=*/false);
+    RunLoop(*slam, LoopRoom(), 1, 5, Rear::kNone);
     return std::move(*slam);
   };
   // Observations of reference r by the node right after the one it was
@@ -479,7 +584,7 @@ TEST(EkfSlam, CompressedUpdatesMakeTheFullFiltersMap) {
     o.active_max_references = cap;
     auto slam = EkfSlam::Create(o);
     ASSERT_TRUE(slam.ok());
-    RunLoop(*slam, LoopRoom(), 2, 3, false);
+    RunLoop(*slam, LoopRoom(), 2, 3, Rear::kNone);
     maps[cap > 0] = slam->MapTrajectory();
     stats[cap > 0] = slam->stats();
   }
@@ -509,7 +614,7 @@ TEST(EkfSlam, CallerSuppliedLoopClosureStartsFromTheCallersMatch) {
     SCOPED_TRACE(from_caller ? "caller's pose" : "state's relative pose");
     auto slam = EkfSlam::Create(TestOptions(true));
     ASSERT_TRUE(slam.ok());
-    const Drive d = RunLoop(*slam, room, 1, 7, true, [&](int k) {
+    const Drive d = RunLoop(*slam, room, 1, 7, Rear::kWithFront, [&](int k) {
       if (k == 300) slam->PredictStep({1.0, 0.6, 0.45}, 1e-8 * Eigen::Matrix3d::Identity());
     });
     const int k = slam->landmarks() - 1;
