@@ -1022,7 +1022,7 @@ void EkfSlam::ProcessAlone(const LaserScan& scan) {
 
 void EkfSlam::ProcessPair(const ArrivedScan& primary, ArrivedScan secondary) {
   // The secondary's mounting in the primary's base frame: the odometry
-  // between the two arrivals, X_BpL = (X_OBp^-1 X_OBs) X_BsL.
+  // between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL.
   secondary.scan.X_BL = primary.X_OB.Between(secondary.X_OB) * secondary.scan.X_BL;
   auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep);
   if (!c.ok()) {

@@ -495,7 +495,7 @@ class EkfSlam : public SensorSink {
   // Pairing of front/rear scans (see "Two lasers" above).
   struct ArrivedScan {
     LaserScan scan;
-    Pose2 X_OB;  // odometry pose at its arrival (X_OB_arrival_ then)
+    Pose2 X_OB;  // odometry pose at its stamp (OdometryPoseAt when it arrived)
   };
   Pose2 X_OB_arrival_;  // odometry integrated in arrival order (ahead of X_OB_ while a scan is held)
   std::optional<Time> odometry_stamp_;  // of the newest usable odometry message
