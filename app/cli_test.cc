@@ -51,6 +51,12 @@ TEST(Cli, ErrorsAreOneLineAndNonZero) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("--start: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(west, centre, east)"), std::string::npos) << r.out;
+  // The lasers to map with: one or two different sensor ids.
+  for (const char* lasers : {"laser_front,laser_front", "laser_front,", "a,b,c"}) {
+    Outcome l = Exec(std::string("slam --log /nonexistent.clf --out /tmp/x --lasers ") + lasers);
+    EXPECT_NE(l.code, 0);
+    EXPECT_NE(l.out.find("--lasers: expected one or two different sensor ids"), std::string::npos) << l.out;
+  }
 }
 
 TEST(Cli, BadYamlNamesFileAndLine) {
@@ -323,6 +329,17 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
   const auto [own, own_out] = slam(log, "");
   const auto [carmen, carmen_out] = slam(dir + "/rear.clf", both);
   const auto front_only = slam(dir + "/front.clf", front).first;
+  // --lasers laser_front: the rear scans left out, the map of the front lines alone (the rear lines'
+  // odometry poses are still read: a micrometre).
+  std::ofstream(dir + "/rear_front_only.clf") << both;
+  Outcome f = Exec("slam --log " + dir + "/rear_front_only.clf --out " + dir + "/rear_front_only --lasers laser_front");
+  EXPECT_EQ(f.code, 0) << f.out;
+  std::ifstream fj(dir + "/rear_front_only/result.json");
+  const nlohmann::json front_by_option = nlohmann::json::parse(fj);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(front_by_option.at("final_pose").at(k).get<double>(), front_only.at("final_pose").at(k).get<double>(),
+                1e-4);
+  }
   EXPECT_NE(carmen_out.find("rear laser's (ROBOTLASER2 lines)"), std::string::npos) << carmen_out;
   EXPECT_EQ(carmen.at("scans").get<int64_t>(), own.at("scans").get<int64_t>());
   EXPECT_LE(carmen.at("scans_alone").get<int64_t>(), 1);

@@ -37,6 +37,7 @@ struct SlamArgs {
   std::string log, out, relations, reference, picture, backend = "graph";
   bool json = false;
   double max_range_m = 30.0;
+  std::string lasers = "laser_front,laser_rear";  // sensor ids, the first the pair's frame
 };
 
 struct SlamRun {
@@ -121,6 +122,18 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
                                        "got {}", o.prep.min_range_m, a.max_range_m));
   }
   o.prep.max_range_m = a.max_range_m;
+  o.lasers.clear();
+  for (size_t from = 0;;) {
+    const size_t comma = a.lasers.find(',', from);
+    o.lasers.push_back(a.lasers.substr(from, comma == std::string::npos ? std::string::npos : comma - from));
+    if (comma == std::string::npos) break;
+    from = comma + 1;
+  }
+  const bool distinct = o.lasers.size() == 1 || (o.lasers.size() == 2 && o.lasers[0] != o.lasers[1]);
+  if (!distinct || std::count(o.lasers.begin(), o.lasers.end(), "") > 0) {
+    return InvalidArgument("--lasers: expected one or two different sensor ids, comma-separated "
+                           "(laser_front,laser_rear), got '" + a.lasers + "'");
+  }
   OM_ASSIGN_OR_RETURN(nav::EkfSlam slam, nav::EkfSlam::Create(o));
   SlamRun run;
   run.slam = std::make_unique<nav::EkfSlam>(std::move(slam));
@@ -419,6 +432,10 @@ void AddRunOptions(CLI::App* cmd, SlamArgs& a, const std::string& json_help) {
   cmd->add_option("--log", a.log, "omnimerge or CARMEN log")->required();
   cmd->add_option("--backend", a.backend, "ekf | graph | scan")->capture_default_str();
   cmd->add_option("--max-range", a.max_range_m, "m, range gate")->capture_default_str();
+  cmd->add_option("--lasers", a.lasers,
+                  "sensor ids, comma-separated: two are combined where both are in the log (the pair in the "
+                  "first one's frame), one is used alone")
+      ->capture_default_str();
   cmd->add_flag("--json", a.json, json_help);
 }
 

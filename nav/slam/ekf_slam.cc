@@ -80,8 +80,9 @@ Status WheelNoise::Validate() const {
 }
 
 Status EkfSlamOptions::Validate() const {
-  if (lasers.empty() || lasers.size() > 2) {
-    return InvalidArgument("slam: lasers must name one or two sensors");
+  if (lasers.empty() || lasers.size() > 2 || lasers.front().empty() || lasers.back().empty() ||
+      (lasers.size() == 2 && lasers[0] == lasers[1])) {
+    return InvalidArgument("slam: lasers must name one or two different sensors");
   }
   OM_RETURN_IF_ERROR(odometry.Validate());
   OM_RETURN_IF_ERROR(prep.Validate());
