@@ -245,13 +245,18 @@ TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
 // after the front) map as well as two triggered together: the rear scan is
 // moved by the odometry to where the front scanned. Measured on this loop
 // (seeds 3-5, map consistency): together 0.0079-0.0084 m; apart 0.0084 m,
-// and 0.0119-0.0122 m before the rear scans were moved.
+// and 0.0119-0.0122 m before the rear scans were moved. Two 5 Hz lasers, the
+// rear scanning half-way between the front's scans (100 ms from both), pair
+// too (the window is half the front's period): seeds 3 and 4, together
+// 0.0081 / 0.0079 m, apart 0.0086 / 0.0082 m; with a fixed 60 ms window every
+// front scan was alone (0.0098 / 0.0106 m), and before that no scan was
+// processed at all ("no usable laser scans").
 TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
   const std::string dir = testing::TempDir();
-  const auto consistency = [&](const std::string& phase) {
+  const auto consistency = [&](const std::string& lasers) {
     const std::string log = dir + "/phase.oml", out = dir + "/phase_slam";
     Outcome d = Exec("drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;"
-                     "9.0,3.3\" --seconds 100 --seed 3 --out " + log + phase);
+                     "9.0,3.3\" --seconds 100 --seed 3 --out " + log + lasers);
     EXPECT_EQ(d.code, 0) << d.out;
     Outcome s = Exec("slam --log " + log + " --out " + out);
     EXPECT_EQ(s.code, 0) << s.out;
@@ -262,6 +267,9 @@ TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
   };
   const double together = consistency(""), apart = consistency(" --laser-phase 0,0.05");
   EXPECT_LT(apart, 1.2 * together) << "together " << together;
+  const double slow_together = consistency(" --laser-rate 5"),
+               slow_apart = consistency(" --laser-rate 5 --laser-phase 0,0.1");
+  EXPECT_LT(slow_apart, 1.2 * slow_together) << "together " << slow_together;
   // A phase the 100 Hz physics cannot step on is an error naming the option.
   Outcome bad = Exec("drive --start g15 --waypoints 3,3 --laser-phase 0,0.055 --out " + dir + "/bad.oml");
   EXPECT_NE(bad.code, 0);

@@ -129,6 +129,7 @@ struct Script {
 struct DriveArgs {
   std::string world = "floor", start = "corridor", waypoints, script, out;
   std::string laser_phase;  // s per laser, "A,B" (empty: every laser scans at t = 0 mod its period)
+  double laser_rate_hz = sim::UrgOptions{}.rate_hz;  // Hz, scans per second of every laser
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
@@ -154,6 +155,7 @@ Status RunDrive(const DriveArgs& a) {
   OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world, "--start"));
   const RobotDescription description;
   sim::SimOptions sim_options{.seed = a.seed};
+  sim_options.laser.rate_hz = a.laser_rate_hz;
   if (!a.laser_phase.empty()) {
     OM_ASSIGN_OR_RETURN(sim_options.laser_phase_s, ParseNumbers(a.laser_phase, ',', "--laser-phase"));
   }
@@ -367,6 +369,8 @@ void Add(CommandContext& ctx) {
   d->add_option("--seed", drive->seed, "scenario seed")->capture_default_str();
   d->add_option("--laser-phase", drive->laser_phase,
                 "s per laser, \"A,B\": delay of each laser's first scan (lasers on their own clocks)");
+  d->add_option("--laser-rate", drive->laser_rate_hz, "Hz, scans per second of every laser (a whole fraction "
+                "of the 100 Hz physics)")->capture_default_str();
   d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();
   ctx.OnRun(d, [drive] { return RunDrive(*drive); });
 

@@ -982,11 +982,17 @@ void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
     ProcessAlone(scan);
     return;
   }
-  const auto near = [&](const ArrivedScan& a) {
-    return std::abs((scan.stamp - a.scan.stamp).seconds()) <= options_.pair_max_dt_s;
-  };
   ArrivedScan arrived{scan, OdometryPoseAt(scan.stamp)};
-  if (id == options_.lasers.front()) {
+  const bool primary = id == options_.lasers.front();
+  if (primary) {
+    const double gap = primary_stamp_ ? (scan.stamp - *primary_stamp_).seconds() : 0;
+    primary_period_s_ = gap > 0 && gap < 1 ? gap : primary_period_s_;
+    primary_stamp_ = scan.stamp;
+  }
+  const auto near = [&, window = PairWindow()](const ArrivedScan& a) {
+    return std::abs((scan.stamp - a.scan.stamp).seconds()) <= window;
+  };
+  if (primary) {
     if (held_primary_) ReleaseHeld(nullptr);
     if (last_secondary_ && near(*last_secondary_)) {
       ProcessPair(arrived, std::move(*last_secondary_));
@@ -1010,6 +1016,10 @@ void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
   }
   if (last_secondary_) ++stats_.scans_ignored;
   last_secondary_ = std::move(arrived);
+}
+
+double EkfSlam::PairWindow() const {
+  return std::max(options_.pair_max_dt_s, std::min(0.5 * primary_period_s_, kMaxPairWindowS));
 }
 
 void EkfSlam::ProcessAlone(const LaserScan& scan) {

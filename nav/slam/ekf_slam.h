@@ -156,13 +156,16 @@
 // order, moved on from the newest odometry message to the scan's stamp at
 // that message's speed (within `kOdometryExtrapolationS` of it: a simulator or a
 // robot sends odometry at 10 Hz, so a laser scanning between two messages
-// has none of its own; a CARMEN log's laser lines carry theirs). A primary scan
-// waits for the other laser's next scan up to `pair_max_dt_s`; the odometry
-// that arrives meanwhile is held and applied after the combined scan, so the
-// filter processes it at the primary's time and stamp (the stamps the
-// relations of a CARMEN log are given on). A primary scan without a partner
-// within `pair_max_dt_s` either side is processed alone (`scans_alone`); a
-// scan of the other laser without one is dropped (`scans_ignored`).
+// has none of its own; a CARMEN log's laser lines carry theirs). The pairing
+// window is `pair_max_dt_s`, or half the primary laser's scan period where
+// that is longer (slower lasers: a SICK at 5 Hz, the other laser scanning in
+// between, is 0.1 s from both of its neighbours), at most `kMaxPairWindowS`.
+// A primary scan waits for the other laser's next scan up to the window; the
+// odometry that arrives meanwhile is held and applied after the combined
+// scan, so the filter processes it at the primary's time and stamp (the
+// stamps the relations of a CARMEN log are given on). A primary scan without
+// a partner within the window either side is processed alone (`scans_alone`);
+// a scan of the other laser without one is dropped (`scans_ignored`).
 #pragma once
 
 #include <Eigen/Core>
@@ -502,6 +505,10 @@ class EkfSlam : public SensorSink {
   double odometry_speed_mps_ = 0, odometry_turn_radps_ = 0;  // m/s, rad/s of its step
   static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved
   Pose2 OdometryPoseAt(Time stamp) const;  // X_OB_arrival_ moved on to `stamp` (see above)
+  std::optional<Time> primary_stamp_;          // of the newest primary scan
+  double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
+  static constexpr double kMaxPairWindowS = 0.1;  // s, the window half the period may widen to
+  double PairWindow() const;                   // s (see above)
   std::optional<ArrivedScan> held_primary_;    // waiting for the other laser's next scan
   std::optional<ArrivedScan> last_secondary_;  // the other laser's newest scan, not yet combined
   std::vector<Odometry> held_odometry_;        // arrived while held_primary_ waits; applied after it
