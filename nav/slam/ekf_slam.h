@@ -203,7 +203,7 @@ struct WheelNoise {
 
 struct EkfSlamOptions {
   std::vector<std::string> lasers = {"laser_front", "laser_rear"};  // used sensors; two = combined
-  double pair_max_dt_s = 0.06;         // s, front/rear scans further apart are not combined (see above)
+  double pair_max_dt_s = 0.06;         // s, pairing window at least (see "Two lasers" above)
   WheelNoise odometry;
   ScanPrepOptions prep;
   PsmOptions psm;
