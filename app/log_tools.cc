@@ -61,8 +61,10 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
                  carmen_path, carmen.repeated_scan_stamps, carmen.scans);
   }
   if (carmen.other_laser_scans_ignored > 0) {
-    spdlog::warn("{}: {} lines of CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4) were not read: the front "
-                 "and rear lasers only", carmen_path, carmen.other_laser_scans_ignored);
+    spdlog::warn("{}: {} laser lines were not read: {}", carmen_path, carmen.other_laser_scans_ignored,
+                 carmen.rear_laser_param_off ? "the rear laser's (the log's PARAM robot_use_rear_laser is off) and "
+                                               "CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4)"
+                                             : "CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4)");
   }
   return writer.records_written();
 }

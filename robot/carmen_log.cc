@@ -97,6 +97,7 @@ struct LogParams {
   double front_resolution_deg = 0;  // deg, PARAM laser_front_laser_resolution (0 = none)
   double rear_resolution_deg = 0;   // deg, PARAM laser_rear_laser_resolution (0 = none)
   double rear_offset_m = 0;         // m behind the base, PARAM robot_rearlaser_offset
+  bool use_rear_laser = true;       // PARAM robot_use_rear_laser (off: the rear lines are not read)
 };
 
 // The rear laser's mounting (see the header): the lines' two poses where
@@ -113,6 +114,14 @@ Pose2 RearMountingPose(const std::optional<std::pair<Pose2, Pose2>>& X_OB_X_OL, 
 
 void ParseParam(Tokens& t, LogParams* params) {
   if (t.size() < 3) return;
+  if (t[1] == "robot_use_rear_laser") {
+    if (t[2] != "on" && t[2] != "off") {
+      t.Fail("robot_use_rear_laser must be on or off, got '" + t[2] + "'");
+      return;
+    }
+    params->use_rear_laser = t[2] == "on";
+    return;
+  }
   double* field = t[1] == "laser_front_laser_resolution" ? &params->front_resolution_deg
                   : t[1] == "laser_rear_laser_resolution" ? &params->rear_resolution_deg
                   : t[1] == "robot_rearlaser_offset"      ? &params->rear_offset_m
@@ -270,18 +279,14 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
     const std::string& type = t[0];
     int laser_kind = -1;
     const bool rear = type == "RLASER" || type == "RAWLASER2" || type == "ROBOTLASER2";
+    if (rear && (!options.read_rear || !params.use_rear_laser)) {
+      ++log.other_laser_scans_ignored;
+      continue;
+    }
     if (type == "FLASER" || type == "RLASER") {
-      if (rear && !options.read_rear) {
-        ++log.other_laser_scans_ignored;
-        continue;
-      }
       ParseFlaser(t, options, params, rear, &p);
       laser_kind = kFlaser;
     } else if (type == "RAWLASER1" || type == "RAWLASER2" || type == "ROBOTLASER1" || type == "ROBOTLASER2") {
-      if (rear && !options.read_rear) {
-        ++log.other_laser_scans_ignored;
-        continue;
-      }
       const bool robot = type[0] == 'R' && type[1] == 'O';
       ParseRawLaser(t, options, params, robot, rear, &p);
       laser_kind = robot ? kRobotLaser : kRawLaser;
@@ -293,6 +298,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       continue;
     } else if (type == "PARAM") {
       ParseParam(t, &params);
+      log.rear_laser_param_off = !params.use_rear_laser;
     } else {
       continue;  // SYNC, TRUEPOS, ...: not measurements
     }

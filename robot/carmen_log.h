@@ -30,6 +30,8 @@
 // convention is applied, facing backward, PARAM robot_rearlaser_offset metres
 // behind the base (0 without the PARAM). Read as mounted at the base facing
 // forward, the rear scan would spoil every scan it is combined with.
+// Where the log says `PARAM robot_use_rear_laser off` (as gmapping's CARMEN
+// reader takes it: no rear sensor), the rear lines are counted, not read.
 // CARMEN's lasers 3 and 4 (RAWLASER3, RAWLASER4) are counted, not read.
 // PARAM robot_frontlaser_offset is not applied: the laser pose in the
 // lines is what places the scans. In the corrected FR079 log (PARAM -0.04 m,
@@ -96,7 +98,9 @@ struct CarmenLog {
   std::string laser_message;          // the kind of laser line read: FLASER, ROBOTLASER1 or RAWLASER1
   std::string rear_laser_message;     // the rear laser's: RLASER, ROBOTLASER2 or RAWLASER2 ("" = none)
   int64_t duplicate_scans_ignored = 0;  // laser lines of the other kinds (same scans, not read)
-  int64_t other_laser_scans_ignored = 0;  // RAWLASER3-4 lines, and the rear's without read_rear (not read)
+  int64_t other_laser_scans_ignored = 0;  // RAWLASER3-4 lines, and the rear's without read_rear or after
+                                          // PARAM robot_use_rear_laser off (not read)
+  bool rear_laser_param_off = false;    // the log's PARAM robot_use_rear_laser is off
   int64_t nonfinite_ranges = 0;         // "nan" / "inf" range readings, read as no return
   std::string first_nonfinite_range;    // "path:line" of the first of them
   int64_t repeated_scan_stamps = 0;     // scans stamped like the same laser's scan before them

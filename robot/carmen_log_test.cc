@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 
 #include "robot/file_io.h"
@@ -185,6 +186,19 @@ TEST(CarmenLog, RearLaserLinesAreReadOnceAsTheRearLaser) {
   ASSERT_TRUE(front_only.ok());
   EXPECT_EQ(front_only->scans, 1);
   EXPECT_EQ(front_only->other_laser_scans_ignored, 4);
+  // The log itself says there is no rear laser: its lines are not read either.
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto off = ReadCarmenLog(Write("omnimerge_carmen_rear_off.clf", "PARAM robot_use_rear_laser off h 0\n" + text));
+  ASSERT_TRUE(off.ok());
+  EXPECT_TRUE(off->rear_laser_param_off);
+  EXPECT_EQ(off->scans, 1);
+  EXPECT_EQ(off->other_laser_scans_ignored, 4);
+  auto bad = ReadCarmenLog(Write("omnimerge_carmen_rear_bad.clf", "PARAM robot_use_rear_laser maybe h 0\n" + text));
+  ASSERT_TRUE(bad.ok());
+  ASSERT_EQ(bad->problems.size(), 1u);
+  EXPECT_NE(bad->problems[0].find(":1: PARAM: robot_use_rear_laser must be on or off"), std::string::npos);
+  EXPECT_EQ(bad->scans, 2);  // the bad line skipped, the default kept
 }
 
 // Where the rear laser sits: a raw log's two poses tell (CARMEN's robot module
