@@ -339,8 +339,7 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
   const auto front_only = slam(dir + "/front.clf", front).first;
   // --lasers laser_front: the rear scans left out, the map of the front lines alone (the rear lines'
   // odometry poses are still read: a micrometre).
-  std::ofstream(dir + "/rear_front_only.clf") << both;
-  Outcome f = Exec("slam --log " + dir + "/rear_front_only.clf --out " + dir + "/rear_front_only --lasers laser_front");
+  Outcome f = Exec("slam --log " + dir + "/rear.clf --out " + dir + "/rear_front_only --lasers laser_front");
   EXPECT_EQ(f.code, 0) << f.out;
   std::ifstream fj(dir + "/rear_front_only/result.json");
   const nlohmann::json front_by_option = nlohmann::json::parse(fj);
