@@ -194,7 +194,6 @@ void CheckLoop(bool combined) {
   EXPECT_GT(P.diagonal().minCoeff(), 0);
 }
 
-
 // Two lasers on their own clocks: the rear scans 50 ms before the front, while
 // the robot drives 2.5 cm or turns 2.5 degrees (4 m away: 17 cm). The filter
 // moves the rear scan by the odometry between the two and files the pair at
