@@ -936,12 +936,14 @@ void EkfSlam::AddScan(std::string_view id, const LaserScan& scan) {
   if (std::find(seen_lasers_.begin(), seen_lasers_.end(), id) == seen_lasers_.end()) {
     seen_lasers_.emplace_back(id);
   }
-  // Decide single or combined from the first few scans; what came meanwhile
-  // is replayed in order once decided.
+  // Decide single or combined from the first scans (see kDecideSingleAfterS);
+  // what came meanwhile is replayed in order once decided.
   if (mode_ == 0) {
+    if (!first_scan_stamp_) first_scan_stamp_ = scan.stamp;
+    const bool long_enough = (scan.stamp - *first_scan_stamp_).seconds() >= kDecideSingleAfterS;
     if (seen_lasers_.size() == 2 || ls.size() == 1) {
       Decide(ls.size() == 1 ? 1 : 2);
-    } else if (++scans_before_mode_ >= 4) {
+    } else if (++scans_before_mode_ >= kDecideSingleAfterScans && (long_enough || scans_before_mode_ >= 100)) {
       Decide(1);
     } else {
       undecided_.emplace_back(std::pair{std::string(id), scan});

@@ -353,7 +353,7 @@ class EkfSlam : public SensorSink {
   void AddImage(std::string_view, const OmniImage&) override {}
   void AddOdometry(const Odometry& odometry) override;
   // The input has ended: scans still held while it was undecided whether
-  // there are one or two lasers (fewer than 4 scans of one) are processed as
+  // there are one or two lasers (see kDecideSingleAfterS) are processed as
   // a single laser's, and so are later ones.
   void EndOfInput();
 
@@ -515,6 +515,13 @@ class EkfSlam : public SensorSink {
   std::vector<std::string> seen_lasers_;
   int mode_ = 0;  // 0 undecided, 1 single laser, 2 combined
   int scans_before_mode_ = 0;
+  std::optional<Time> first_scan_stamp_;
+  // Two lasers configured, one seen: it is used alone after this many of its
+  // scans and this long of its stamps (or 100 scans, for logs whose stamps are
+  // printed too coarsely to advance). A second laser that starts up to a
+  // second later (a logger that opened the front laser first) is still paired.
+  static constexpr int kDecideSingleAfterScans = 4;
+  static constexpr double kDecideSingleAfterS = 1.0;  // s
   // While undecided: the scans and the odometry that came after the first
   // scan, in arrival order, replayed once the mode is known (none is lost).
   std::vector<std::variant<std::pair<std::string, LaserScan>, Odometry>> undecided_;

@@ -275,6 +275,31 @@ TEST(EkfSlam, AFrontScanWithoutARearPartnerIsProcessedAlone) {
   EXPECT_EQ(slam->stats().scans_ignored, 1);
 }
 
+// A rear laser that starts half a second after the front (a logger opens
+// one laser, then the other): the front scans before it are processed alone,
+// every later one is paired. (Deciding "one laser" after four scans ignored
+// the rear laser for the whole run.)
+TEST(EkfSlam, ARearLaserThatStartsHalfASecondLateIsStillPaired) {
+  auto slam = EkfSlam::Create(TestOptions(true));
+  ASSERT_TRUE(slam.ok());
+  std::mt19937 rng(6);
+  const PolygonRoom room = LoopRoom();
+  for (int k = 0; k < 15; ++k) {
+    const Time t = Time::FromNanoseconds(100'000'000LL * (k + 1));
+    LaserScan f = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgFront(), rng);
+    f.stamp = t;
+    slam->AddScan("laser_front", f);
+    if (k < 5) continue;
+    LaserScan r = testing::CastScan(room, Pose2{-2.2, -1.7, 0}, testing::UrgRear(), rng);
+    r.stamp = t;
+    slam->AddScan("laser_rear", r);
+  }
+  slam->EndOfInput();
+  EXPECT_EQ(slam->nodes().size(), 15u);
+  EXPECT_EQ(slam->stats().scans_alone, 5);
+  EXPECT_EQ(slam->stats().scans_ignored, 0);
+}
+
 TEST(EkfSlam, TwoLapsAroundABlockWithOneLaser) { CheckLoop(false); }
 TEST(EkfSlam, TwoLapsAroundABlockWithFrontAndRearCombined) { CheckLoop(true); }
 
