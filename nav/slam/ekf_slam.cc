@@ -1038,8 +1038,10 @@ void EkfSlam::ProcessPair(const ArrivedScan& primary, ArrivedScan secondary) {
   // between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL.
   secondary.scan.X_BL = primary.X_OB.Between(secondary.X_OB) * secondary.scan.X_BL;
   auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep);
-  if (!c.ok()) {
+  if (!c.ok()) {  // one of them is broken (no beams, bad geometry): the primary alone, if it is good
     ++stats_.scans_ignored;
+    ++stats_.scans_alone;
+    ProcessAlone(primary.scan);
     return;
   }
   ProcessScan(primary.scan.stamp, *c);

@@ -165,7 +165,8 @@
 // scan, so the filter processes it at the primary's time and stamp (the
 // stamps the relations of a CARMEN log are given on). A primary scan without
 // a partner within the window either side is processed alone (`scans_alone`);
-// a scan of the other laser without one is dropped (`scans_ignored`).
+// a scan of the other laser without one is dropped (`scans_ignored`), and so
+// is a broken one (no beams, bad geometry), its primary processed alone.
 #pragma once
 
 #include <Eigen/Core>

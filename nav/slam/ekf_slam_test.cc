@@ -273,6 +273,14 @@ TEST(EkfSlam, AFrontScanWithoutARearPartnerIsProcessedAlone) {
   EXPECT_EQ(slam->nodes().size(), 6u);
   EXPECT_EQ(slam->stats().scans_alone, 2);
   EXPECT_EQ(slam->stats().scans_ignored, 1);
+  // A broken rear scan (no beams) costs its front partner nothing.
+  scan("laser_front", testing::UrgFront(), 100);
+  LaserScan broken;
+  broken.stamp = Time::FromNanoseconds((t_ms + 10) * 1'000'000);
+  slam->AddScan("laser_rear", broken);
+  EXPECT_EQ(slam->nodes().size(), 7u);
+  EXPECT_EQ(slam->stats().scans_alone, 3);
+  EXPECT_EQ(slam->stats().scans_ignored, 2);
 }
 
 // A rear laser that starts half a second after the front (a logger opens
