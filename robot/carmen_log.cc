@@ -287,7 +287,7 @@ Result<CarmenLog> ReadCarmenLog(const std::string& path, const CarmenReadOptions
       ParseFlaser(t, options, params, rear, &p);
       laser_kind = kFlaser;
     } else if (type == "RAWLASER1" || type == "RAWLASER2" || type == "ROBOTLASER1" || type == "ROBOTLASER2") {
-      const bool robot = type[0] == 'R' && type[1] == 'O';
+      const bool robot = type.rfind("ROBOTLASER", 0) == 0;
       ParseRawLaser(t, options, params, robot, rear, &p);
       laser_kind = robot ? kRobotLaser : kRawLaser;
     } else if (type == "ODOM") {
