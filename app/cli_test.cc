@@ -241,6 +241,33 @@ TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
   EXPECT_LT(end_error("corridor", "west", "38,1", 35), 0.3);
 }
 
+// The EKF alone (the seed's system) down the generated floor's 78 m corridor,
+// there, back and there again (seed 1): right after true place closures its
+// place search accepted aliases 1-17 m down the corridor, and the map ended
+// 16.4 m short. A closure that soon after another must pass a chi-square gate
+// (ekf_slam.h, place search): 0.37 m.
+TEST(Cli, SlamEkfAloneKeepsTheLengthOfACorridorDrivenThereAndBack) {
+  const std::string dir = testing::TempDir(), floor = dir + "/there_back_floor.yaml";
+  const std::string log = dir + "/there_back.oml", out = dir + "/there_back_slam";
+  ASSERT_EQ(Exec("world generate --seed 3 --rooms 30 --out " + floor).code, 0);
+  Outcome d = Exec("drive --world " + floor + " --start corridor --waypoints \"79,0.9;1.5,0.9;79,0.9\" "
+                   "--seconds 1000 --seed 1 --out " + log);
+  ASSERT_EQ(d.code, 0) << d.out;
+  const nlohmann::json drive = nlohmann::json::parse(d.out.substr(d.out.find('{')));
+  ASSERT_TRUE(drive.at("route_done").get<bool>());
+  Outcome s = Exec("slam --backend ekf --log " + log + " --out " + out);
+  ASSERT_EQ(s.code, 0) << s.out;
+  std::ifstream rj(out + "/result.json");
+  const nlohmann::json j = nlohmann::json::parse(rj);
+  const auto& from = drive.at("start");
+  const auto& truth = drive.at("ground_truth_end");
+  const auto& end = j.at("final_pose");  // in the map frame: the start pose, heading 0
+  ASSERT_EQ(from.at(2).get<double>(), 0.0);
+  EXPECT_LT(std::hypot(from.at(0).get<double>() + end.at(0).get<double>() - truth.at(0).get<double>(),
+                       from.at(1).get<double>() + end.at(1).get<double>() - truth.at(1).get<double>()),
+            1.0);
+}
+
 // Two lasers on their own clocks (`drive --laser-phase`: the rear scans 50 ms
 // after the front) map as well as two triggered together: the rear scan is
 // moved by the odometry to where the front scanned. Measured on this loop

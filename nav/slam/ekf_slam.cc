@@ -109,6 +109,9 @@ Status EkfSlamOptions::Validate() const {
   if (place_checks < 1 || place_min_hits < 1 || place_margin < 0 || place_iterations < 1) {
     return InvalidArgument("slam: place_checks, place_min_hits and place_iterations must be >= 1, place_margin >= 0");
   }
+  if (!(place_recent_path_m >= 0) || !(place_recent_gate_chi2 > 0)) {
+    return InvalidArgument("slam: need place_recent_path >= 0 and place_recent_gate > 0");
+  }
   return Status::Ok();
 }
 
@@ -883,8 +886,12 @@ void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
     LoopClosureAttempt a{accept->first, static_cast<int>(nodes_.size()), false, ""};
     // PSM once more from the landed pose (it converges at once): the check
     // ran the step matcher, the observation needs the observation floors.
-    a.accepted = TryObserve(accept->first, scan, accept->second, o.loop_gate_chi2, &a.why, o.place_iterations,
+    // Right after an accepted closure, one that moves the robot far again is an alias (header).
+    const bool recent = path_m_ - last_place_path_m_ < o.place_recent_path_m;
+    a.accepted = TryObserve(accept->first, scan, accept->second,
+                            recent ? o.place_recent_gate_chi2 : o.loop_gate_chi2, &a.why, o.place_iterations,
                             /*trust_measurement=*/true);
+    if (a.accepted) last_place_path_m_ = path_m_;
     loops_.push_back(a);
     ++stats_.place_closures;
     return;

@@ -142,6 +142,15 @@
 // keeps its scale. Off in the library default (the online mapper's image
 // place recognition proposes its loops) and under the pose graph, which runs
 // its own place search.
+// That trust has one exception: a place closure within
+// `place_recent_path_m` (10 m) of path after an accepted one must pass
+// `place_recent_gate_chi2` (1e3). The accepted closure has just tied the
+// robot to the old map, so a second one that moves it tens of sigmas
+// (metres) again is an alias, not the loop (the filter is overconfident,
+// so the gate is 31 sigmas wide). Measured on a 78 m corridor with doors
+// driven there, back and there again (docs/slam.md, "Down a long
+// corridor"): seed 1 accepted aliases 1-17 m off right after true closures
+// (d2 6e3-9e5), and its map ended 16.4 m short; with the gate 0.36 m.
 //
 // EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
 // and hardware. Scans of the configured lasers are combined into one
@@ -238,6 +247,8 @@ struct EkfSlamOptions {
   int place_min_hits = 2;              // ... at least this many must land where it predicts ...
   int place_margin = 2;                // ... and this many more than for any rival
   int place_iterations = 10;           // iterated-EKF passes of a place closure (1 = plain EKF)
+  double place_recent_path_m = 10.0;   // m; a place closure this soon after an accepted one ...
+  double place_recent_gate_chi2 = 1e3; // ... must pass this gate (see above)
   bool unique_loop_reobservations = false;  // a loop re-observation the gate cannot tell from its
                                        // aliases must have none (see above; on in LaserLogSlamOptions
                                        // for the EKF alone)
@@ -276,6 +287,8 @@ struct EkfSlamOptions {
     v("place_min_hits", place_min_hits, "references");
     v("place_margin", place_margin, "references");
     v("place_iterations", place_iterations, "passes");
+    v("place_recent_path", place_recent_path_m, "m");
+    v("place_recent_gate", place_recent_gate_chi2, "chi2");
     v("unique_loop_reobservations", unique_loop_reobservations, "bool");
   }
 };
@@ -486,6 +499,7 @@ class EkfSlam : public SensorSink {
     int checks = 0;           // later references tried
   };
   std::vector<PlaceHypothesis> places_pending_;
+  double last_place_path_m_ = -std::numeric_limits<double>::infinity();  // m, path_m_ at the last accepted one
   static constexpr int kPlaceNeighbours = 10;  // references either side of j a hypothesis is checked against
   double path_m_ = 0;  // m travelled (the predicted steps: wheel odometry, or scan-matched)
   EkfSlamStats stats_;
