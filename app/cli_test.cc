@@ -268,6 +268,11 @@ TEST(Cli, SlamEkfAloneKeepsTheLengthOfACorridorDrivenThereAndBack) {
             1.0);
 }
 
+// One lap of the G15 loop of scenarios/seed000-exp1.yaml (61 s of driving).
+const std::string kG15Loop =
+    "drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;9.0,3.3\" "
+    "--seconds 100";
+
 // Two lasers on their own clocks (`drive --laser-phase`: the rear scans 50 ms
 // after the front) map as well as two triggered together: the rear scan is
 // moved by the odometry to where the front scanned. Measured on this loop
@@ -282,8 +287,7 @@ TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
   const std::string dir = testing::TempDir();
   const auto consistency = [&](const std::string& lasers) {
     const std::string log = dir + "/phase.oml", out = dir + "/phase_slam";
-    Outcome d = Exec("drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;"
-                     "9.0,3.3\" --seconds 100 --seed 3 --out " + log + lasers);
+    Outcome d = Exec(kG15Loop + " --seed 3 --out " + log + lasers);
     EXPECT_EQ(d.code, 0) << d.out;
     Outcome s = Exec("slam --log " + log + " --out " + out);
     EXPECT_EQ(s.code, 0) << s.out;
@@ -312,8 +316,7 @@ TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
 TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
   using namespace omnimerge;
   const std::string dir = testing::TempDir(), log = dir + "/rear.oml";
-  Outcome d = Exec("drive --start g15 --waypoints \"3.0,3.2;2.0,3.5;2.0,6.25;2.4,8.6;8.8,8.6;10.6,8.3;10.6,5.5;"
-                   "9.0,3.3\" --seconds 100 --seed 4 --laser-phase 0,0.05 --out " + log);
+  Outcome d = Exec(kG15Loop + " --seed 4 --laser-phase 0,0.05 --out " + log);
   ASSERT_EQ(d.code, 0) << d.out;
   auto reader = LogReader::Open(log);
   ASSERT_TRUE(reader.ok());
