@@ -888,8 +888,8 @@ void EkfSlam::SearchPlaces(int q, const PolarScan& scan) {
     // ran the step matcher, the observation needs the observation floors.
     // Right after an accepted closure, one that moves the robot far again is an alias (header).
     const bool recent = path_m_ - last_place_path_m_ < o.place_recent_path_m;
-    a.accepted = TryObserve(accept->first, scan, accept->second,
-                            recent ? o.place_recent_gate_chi2 : o.loop_gate_chi2, &a.why, o.place_iterations,
+    const double gate = recent ? std::min(o.place_recent_gate_chi2, o.loop_gate_chi2) : o.loop_gate_chi2;
+    a.accepted = TryObserve(accept->first, scan, accept->second, gate, &a.why, o.place_iterations,
                             /*trust_measurement=*/true);
     if (a.accepted) last_place_path_m_ = path_m_;
     loops_.push_back(a);
