@@ -148,9 +148,10 @@
 // robot to the old map, so a second one that moves it tens of sigmas
 // (metres) again is an alias, not the loop (the filter is overconfident,
 // so the gate is 31 sigmas wide). Measured on a 78 m corridor with doors
-// driven there, back and there again (docs/slam.md, "Down a long
-// corridor"): seed 1 accepted aliases 1-17 m off right after true closures
-// (d2 6e3-9e5), and its map ended 16.4 m short; with the gate 0.36 m.
+// driven there, back and there again (docs/slam.md, "The EKF alone: an
+// alias right after a place closure is refused"): seed 1 accepted aliases
+// 1-17 m off right after true closures (d2 6e3-9e5), and its map ended
+// 16.4 m short; with the gate 0.37 m.
 //
 // EkfSlam is a SensorSink: it runs unchanged on replayed logs, the simulator
 // and hardware. Scans of the configured lasers are combined into one
