@@ -22,6 +22,12 @@ using omnimerge::app::testing::Outcome;
 
 Outcome Exec(const std::string& args) { return omnimerge::app::testing::Exec(std::string(OMNIMERGE_BIN) + " " + args); }
 
+// The result.json a `slam` run wrote into `dir`.
+nlohmann::json ReadResult(const std::string& dir) {
+  std::ifstream in(dir + "/result.json");
+  return nlohmann::json::parse(in);
+}
+
 TEST(Cli, VersionAndHelp) {
   Outcome v = Exec("--version");
   EXPECT_EQ(v.code, 0);
@@ -115,8 +121,7 @@ TEST(Cli, SlamWritesItsFilesAndEvalRelationsReadsThem) {
     ASSERT_EQ(r.code, 0) << r.out;
     // This log has no odometry: the command says the scans carry the run.
     EXPECT_NE(r.out.find("the odometry never moves"), std::string::npos) << r.out;
-    std::ifstream rj(dir + "/result.json");
-    const nlohmann::json j = nlohmann::json::parse(rj);
+    const nlohmann::json j = ReadResult(dir);
     EXPECT_EQ(j.at("version"), 1);
     EXPECT_EQ(j.at("backend"), backend);
     // The map's consistency: the real URG-04LX's scans (about 1 cm noise at
@@ -231,8 +236,7 @@ TEST(Cli, SlamMapsALongCorridorWithDoorsAtItsLength) {
     EXPECT_GT(std::hypot(odometry[0] - truth[0], odometry[1] - truth[1]), 1.0) << "the odometry alone must not do";
     Outcome s = Exec("slam --log " + log + " --out " + out);
     EXPECT_EQ(s.code, 0) << s.out;
-    std::ifstream rj(out + "/result.json");
-    const nlohmann::json j = nlohmann::json::parse(rj);
+    const nlohmann::json j = ReadResult(out);
     const std::vector<double> end = xy(j.at("final_pose"));  // in the map frame: the start pose, heading 0
     EXPECT_EQ(drive.at("start").at(2).get<double>(), 0.0);
     return std::hypot(from[0] + end[0] - truth[0], from[1] + end[1] - truth[1]);
@@ -257,8 +261,7 @@ TEST(Cli, SlamEkfAloneKeepsTheLengthOfACorridorDrivenThereAndBack) {
   ASSERT_TRUE(drive.at("route_done").get<bool>());
   Outcome s = Exec("slam --backend ekf --log " + log + " --out " + out);
   ASSERT_EQ(s.code, 0) << s.out;
-  std::ifstream rj(out + "/result.json");
-  const nlohmann::json j = nlohmann::json::parse(rj);
+  const nlohmann::json j = ReadResult(out);
   const auto& from = drive.at("start");
   const auto& truth = drive.at("ground_truth_end");
   const auto& end = j.at("final_pose");  // in the map frame: the start pose, heading 0
@@ -291,8 +294,7 @@ TEST(Cli, SlamCombinesTwoLasersScanningApartWhereEachScanned) {
     EXPECT_EQ(d.code, 0) << d.out;
     Outcome s = Exec("slam --log " + log + " --out " + out);
     EXPECT_EQ(s.code, 0) << s.out;
-    std::ifstream rj(out + "/result.json");
-    const nlohmann::json j = nlohmann::json::parse(rj);
+    const nlohmann::json j = ReadResult(out);
     EXPECT_LE(j.at("scans_alone").get<int64_t>(), 1);  // the last front scan: its partner came after the end
     return j.at("map_consistency").at("mean_median_m").get<double>();
   };
@@ -361,8 +363,7 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
     const std::string out = path + "_slam";
     Outcome s = Exec("slam --log " + path + " --out " + out);
     EXPECT_EQ(s.code, 0) << s.out;
-    std::ifstream rj(out + "/result.json");
-    return std::pair{nlohmann::json::parse(rj), s.out};
+    return std::pair{ReadResult(out), s.out};
   };
   const auto [own, own_out] = slam(log, "");
   const auto [carmen, carmen_out] = slam(dir + "/rear.clf", both);
@@ -371,8 +372,7 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
   // odometry poses are still read: a micrometre).
   Outcome f = Exec("slam --log " + dir + "/rear.clf --out " + dir + "/rear_front_only --lasers laser_front");
   EXPECT_EQ(f.code, 0) << f.out;
-  std::ifstream fj(dir + "/rear_front_only/result.json");
-  const nlohmann::json front_by_option = nlohmann::json::parse(fj);
+  const nlohmann::json front_by_option = ReadResult(dir + "/rear_front_only");
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(front_by_option.at("final_pose").at(k).get<double>(), front_only.at("final_pose").at(k).get<double>(),
                 1e-4);

@@ -41,8 +41,8 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
   spdlog::info("{}: {} lines, {} scans, {} odometry, {} skipped", carmen_path, carmen.lines,
                carmen.scans, carmen.odometry, carmen.problems.size());
   if (carmen.rear_scans > 0) {
-    spdlog::info("{}: {} of the scans are the rear laser's ({} lines), read as laser_rear", carmen_path,
-                 carmen.rear_scans, carmen.rear_laser_message);
+    spdlog::info("{}: {} of the scans are the rear laser's ({} lines), read as {}", carmen_path,
+                 carmen.rear_scans, carmen.rear_laser_message, CarmenReadOptions{}.rear_laser_id);
   }
   if (carmen.duplicate_scans_ignored > 0) {
     spdlog::info("{}: read the {}{} lines; {} laser lines of other kinds repeat the same scans and "

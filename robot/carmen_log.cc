@@ -82,15 +82,6 @@ struct Parsed {
   std::optional<std::pair<Time, Pose2>> odom;  // stamp, X_OB
 };
 
-// The laser pose in FLASER and ROBOTLASER1 lines is the robot pose composed
-// with the laser's mounting offset (CARMEN's robot module). An offset larger
-// than any robot (1 m) means the two poses come from different frames (some
-// converted logs): then the laser is taken to sit at the base.
-Pose2 MountingPose(const Pose2& X_OB, const Pose2& X_OL) {
-  const Pose2 X_BL = X_OB.Between(X_OL);
-  return std::hypot(X_BL.x, X_BL.y) <= 1.0 ? X_BL : Pose2();
-}
-
 // What PARAM lines say about the laser lines after them (CARMEN's logger
 // writes them first).
 struct LogParams {
@@ -100,16 +91,22 @@ struct LogParams {
   bool use_rear_laser = true;       // PARAM robot_use_rear_laser (off: the rear lines are not read)
 };
 
-// The rear laser's mounting (see the header): the lines' two poses where
-// they tell one, else CARMEN's convention, facing backward `offset_m`
-// behind the base.
-Pose2 RearMountingPose(const std::optional<std::pair<Pose2, Pose2>>& X_OB_X_OL, const LogParams& params) {
-  if (X_OB_X_OL) {
-    const Pose2 X_BL = X_OB_X_OL->first.Between(X_OB_X_OL->second);
-    const bool same = std::hypot(X_BL.x, X_BL.y) < 1e-3 && std::abs(X_BL.theta) < 1e-3;
-    if (!same && std::hypot(X_BL.x, X_BL.y) <= 1.0) return X_BL;
-  }
-  return {-params.rear_offset_m, 0, std::numbers::pi};
+// CARMEN's convention for the rear laser (see the header): facing backward,
+// PARAM robot_rearlaser_offset behind the base.
+Pose2 RearConvention(const LogParams& params) { return {-params.rear_offset_m, 0, std::numbers::pi}; }
+
+// The laser pose in a line is the robot pose composed with the laser's
+// mounting offset (CARMEN's robot module). An offset larger than any robot
+// (1 m) means the two poses come from different frames (some converted
+// logs): the front laser is then taken to sit at the base, the rear laser by
+// CARMEN's convention, and so is a rear laser whose two poses are one (a
+// corrected log).
+Pose2 MountingPose(const Pose2& X_OB, const Pose2& X_OL, bool rear, const LogParams& params) {
+  const Pose2 X_BL = X_OB.Between(X_OL);
+  const double offset = std::hypot(X_BL.x, X_BL.y);
+  if (!rear) return offset <= 1.0 ? X_BL : Pose2();
+  const bool one_pose = offset < 1e-3 && std::abs(X_BL.theta) < 1e-3;
+  return offset <= 1.0 && !one_pose ? X_BL : RearConvention(params);
 }
 
 void ParseParam(Tokens& t, LogParams* params) {
@@ -156,14 +153,14 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params,
   const size_t k = 2 + n;
   const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
   const Pose2 odom{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
-  s.X_BL = rear ? RearMountingPose(std::pair{odom, X_OL}, params) : MountingPose(odom, X_OL);
+  s.X_BL = MountingPose(odom, X_OL, rear, params);
   s.stamp = Time::FromSeconds(t.Num(k + 6));
   out->odom = {s.stamp, odom};
   out->scan = std::move(s);
 }
 
 // RAWLASERn and ROBOTLASERn share their first part; the rear laser's (`rear`,
-// n = 2) is mounted by RearMountingPose.
+// n = 2) is mounted as MountingPose says.
 void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, bool robot, bool rear,
                    Parsed* out) {
   LaserScan s;
@@ -194,12 +191,12 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, const LogParams& param
   if (robot) {
     const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
     const Pose2 X_OB{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
-    s.X_BL = rear ? RearMountingPose(std::pair{X_OB, X_OL}, params) : MountingPose(X_OB, X_OL);
+    s.X_BL = MountingPose(X_OB, X_OL, rear, params);
     k += 11;
     s.stamp = Time::FromSeconds(t.Num(k));
     out->odom = {s.stamp, X_OB};
   } else {
-    if (rear) s.X_BL = RearMountingPose(std::nullopt, params);
+    if (rear) s.X_BL = RearConvention(params);
     s.stamp = Time::FromSeconds(t.Num(k));
   }
   out->scan = std::move(s);
