@@ -170,6 +170,12 @@ LaserScan UrgDriver::MakeScan(const scip::ScanData& data, Time received) {
   scan.angle_increment = static_cast<float>(step * request_.cluster);
   scan.range_min = static_cast<float>(params_.dmin_mm * 1e-3);
   scan.range_max = static_cast<float>(params_.dmax_mm * 1e-3);
+  // The mirror turns once per 60 / scan_rpm s, ares steps per turn: a cluster
+  // of steps is that many step times apart. The stamp (the sensor's clock) is
+  // read as the first measured step's time.
+  if (params_.scan_rpm > 0) {
+    scan.time_increment = static_cast<float>(60.0 / (params_.scan_rpm * double{params_.ares}) * request_.cluster);
+  }
   scan.ranges.reserve(data.ranges_mm.size());
   for (uint32_t mm : data.ranges_mm) {
     // Readings below DMIN are error codes (URG-04LX: 0..19): no return.

@@ -164,6 +164,7 @@ TEST_F(UrgRoundTrip, ScansArriveEqualToTheSourceAcrossTheClockWrap) {
     EXPECT_EQ(got[k].X_BL, (Pose2{0.17, 0.0, 0.0}));
     EXPECT_NEAR(got[k].angle_min, -2.0862138, 1e-6);
     EXPECT_NEAR(got[k].angle_increment, 0.0061359, 1e-6);
+    EXPECT_NEAR(got[k].time_increment, 0.1 / 1024, 1e-9);  // 600 rpm, 1024 steps per turn
     if (k == 0) continue;
     if (sensor[k] < sensor[k - 1]) wrapped = true;
     // Host stamps step exactly as the sensor clock does, through the wrap.

@@ -32,13 +32,17 @@ Status Truncated(const char* what) {
   return DataLoss(std::string(what) + " payload is shorter than its fields");
 }
 
-Result<LaserScan> DecodeScan(ByteReader& r, Time stamp) {
+Result<LaserScan> DecodeScan(ByteReader& r, Time stamp, uint32_t version) {
   LaserScan s;
   s.stamp = stamp;
   uint32_t n = 0;
   if (!r.GetPose(&s.X_BL) || !r.Get(&s.angle_min) || !r.Get(&s.angle_increment) ||
-      !r.Get(&s.range_min) || !r.Get(&s.range_max) || !r.Get(&n)) {
+      !r.Get(&s.range_min) || !r.Get(&s.range_max) ||
+      (version >= 2 && !r.Get(&s.time_increment)) || !r.Get(&n)) {
     return Truncated("scan");
+  }
+  if (!std::isfinite(s.time_increment) || s.time_increment < 0) {
+    return DataLoss("scan time_increment " + std::to_string(s.time_increment) + " s is not finite and >= 0");
   }
   if (r.remaining() != size_t{n} * sizeof(float)) {
     return DataLoss("scan says " + std::to_string(n) + " ranges but holds " +
@@ -94,6 +98,7 @@ std::vector<uint8_t> EncodeRecordBody(const LogRecord& record) {
     w.Put(s->angle_increment);
     w.Put(s->range_min);
     w.Put(s->range_max);
+    w.Put(s->time_increment);
     w.Put<uint32_t>(static_cast<uint32_t>(s->ranges.size()));
     for (float r : s->ranges) w.Put(r);
   } else if (const auto* im = std::get_if<OmniImage>(&record.data)) {
@@ -115,7 +120,7 @@ std::vector<uint8_t> EncodeRecordBody(const LogRecord& record) {
   return w.Take();
 }
 
-Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body) {
+Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body, uint32_t version) {
   ByteReader r(body);
   uint8_t type = 0;
   int64_t ns = 0;
@@ -126,7 +131,7 @@ Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body) {
   const Time stamp = Time::FromNanoseconds(ns);
   switch (static_cast<RecordType>(type)) {
     case RecordType::kScan: {
-      OM_ASSIGN_OR_RETURN(rec.data, DecodeScan(r, stamp));
+      OM_ASSIGN_OR_RETURN(rec.data, DecodeScan(r, stamp, version));
       return rec;
     }
     case RecordType::kImage: {
@@ -180,6 +185,10 @@ LogWriter::~LogWriter() {
 Status LogWriter::Write(const LogRecord& record) {
   if (closed_) return FailedPrecondition("log '" + path_ + "' is closed");
   if (const auto* s = std::get_if<LaserScan>(&record.data)) {
+    if (!std::isfinite(s->time_increment) || s->time_increment < 0) {
+      return InvalidArgument("scan from '" + record.sensor_id + "' at " + std::to_string(s->stamp.seconds()) +
+                             " s: time_increment is not finite and >= 0; not recorded");
+    }
     for (size_t i = 0; i < s->ranges.size(); ++i) {
       if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) {
         return InvalidArgument("scan from '" + record.sensor_id + "' at " +
@@ -241,6 +250,7 @@ Result<LogReader> LogReader::Open(const std::string& path) {
                     std::to_string(kLogVersion) + ")");
   }
   r.offset_ = sizeof(kLogMagic) + sizeof(version);
+  r.version_ = version;
   return r;
 }
 
@@ -278,7 +288,7 @@ Result<std::optional<std::vector<uint8_t>>> LogReader::ReadBody() {
 Result<std::optional<LogRecord>> LogReader::Next() {
   OM_ASSIGN_OR_RETURN(std::optional<std::vector<uint8_t>> body, ReadBody());
   if (!body) return std::optional<LogRecord>();
-  Result<LogRecord> rec = DecodeRecordBody(*body);
+  Result<LogRecord> rec = DecodeRecordBody(*body, version_);
   if (!rec.ok()) return rec.status().WithContext(Where());
   offset_ += 8 + static_cast<int64_t>(body->size());
   ++index_;

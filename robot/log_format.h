@@ -1,4 +1,4 @@
-// The omnimerge run log, version 1: a recorded stream of measurements and
+// The omnimerge run log, version 2: a recorded stream of measurements and
 // commands (docs/log-format.md is the reference; keep both in step).
 //
 //   file    := magic "OMNILOG\n" (8 bytes) | u32 version | record*
@@ -24,7 +24,7 @@
 namespace omnimerge {
 
 inline constexpr char kLogMagic[8] = {'O', 'M', 'N', 'I', 'L', 'O', 'G', '\n'};
-inline constexpr uint32_t kLogVersion = 1;
+inline constexpr uint32_t kLogVersion = 2;  // 2: scans carry time_increment (1: read as 0)
 inline constexpr uint32_t kMaxRecordBytes = 64u << 20;  // bytes; larger is corruption
 
 enum class RecordType : uint8_t { kScan = 1, kImage = 2, kOdometry = 3, kCommand = 4 };
@@ -40,8 +40,9 @@ struct LogRecord {
 
 // Body bytes of one record (type, stamp, id, payload), without framing.
 std::vector<uint8_t> EncodeRecordBody(const LogRecord& record);
-// Inverse of EncodeRecordBody; rejects malformed or out-of-range content.
-Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body);
+// Inverse of EncodeRecordBody for a file of format `version` (1 or 2);
+// rejects malformed or out-of-range content.
+Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body, uint32_t version = kLogVersion);
 
 // Appends records to `path + ".partial"` and renames it to `path` on Close(),
 // so a crash leaves a readable partial log and never a half-written final one.
@@ -78,6 +79,7 @@ class LogReader {
   // Reads only the type and stamp of the next record and skips its payload.
   Result<std::optional<std::pair<RecordType, Time>>> SkimNext();
   const std::string& path() const { return path_; }
+  uint32_t version() const { return version_; }  // the file's format version
 
  private:
   LogReader() = default;
@@ -89,6 +91,7 @@ class LogReader {
   int64_t offset_ = 0;   // bytes
   int64_t index_ = 0;    // record number, from 0
   int64_t file_size_ = 0;
+  uint32_t version_ = kLogVersion;  // of the file being read
 };
 
 }  // namespace omnimerge

@@ -43,6 +43,7 @@ std::vector<LogRecord> MakeRun(uint64_t seed, double seconds) {
         s.angle_increment = 0.00613592f;
         s.range_min = 0.02f;
         s.range_max = 4.0f;
+        s.time_increment = id[6] == 'f' ? 9.765625e-5f : 0.0f;  // a URG-04LX sweeping; a laser that does not
         for (int i = 0; i < 682; ++i) {
           s.ranges.push_back(i % 17 == 0 ? LaserScan::kNoReturn : range(rng));
         }
@@ -194,6 +195,56 @@ TEST(LogReader, RejectsDamagedFilesWithWhere) {
     ASSERT_TRUE(WriteFileAtomically(p, std::string("FLASER 3 1 2 3\n")).ok());
     EXPECT_NE(read_all(p).message().find("not an omnimerge log"), std::string::npos);
   }
+}
+
+// A version-1 file (no time_increment in its scans) is still read: its
+// scans' beams all at the stamp.
+TEST(LogReader, ReadsVersionOneScansWithoutTimeIncrement) {
+  LaserScan s;
+  s.stamp = Time::FromSeconds(2);
+  s.X_BL = {0.17, 0, 0};
+  s.angle_min = -2.0f;
+  s.angle_increment = 0.01f;
+  s.range_max = 4;
+  s.ranges = {1.0f, LaserScan::kNoReturn, 2.5f};
+  std::vector<uint8_t> body = EncodeRecordBody({"laser_front", s});
+  // Version 1 lacks the f32 after range_max: type, stamp, id, pose, 4 x f32.
+  const size_t at = 1 + 8 + 2 + std::string("laser_front").size() + 3 * 8 + 4 * 4;
+  body.erase(body.begin() + at, body.begin() + at + 4);
+  const std::string path = TempPath("v1.omlog");
+  {
+    std::ofstream out(path, std::ios::binary);
+    const uint32_t version = 1, len = static_cast<uint32_t>(body.size()), crc = Crc32(body);
+    out.write(kLogMagic, sizeof(kLogMagic));
+    out.write(reinterpret_cast<const char*>(&version), 4);
+    out.write(reinterpret_cast<const char*>(&len), 4);
+    out.write(reinterpret_cast<const char*>(body.data()), len);
+    out.write(reinterpret_cast<const char*>(&crc), 4);
+  }
+  auto r = LogReader::Open(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->version(), 1u);
+  auto rec = r->Next();
+  ASSERT_TRUE(rec.ok() && rec->has_value()) << rec.status().message();
+  EXPECT_EQ(std::get<LaserScan>((*rec)->data), s);
+  // The same body read as version 2 is one f32 short.
+  EXPECT_FALSE(DecodeRecordBody(body, 2).ok());
+}
+
+TEST(LogFormat, BadTimeIncrementIsRefusedByTheWriterAndTheReader) {
+  LaserScan s;
+  s.angle_increment = 0.01f;
+  s.range_max = 4;
+  s.ranges = {1.0f};
+  s.time_increment = -1e-4f;
+  const std::string path = TempPath("bad_dt.omlog");
+  auto w = LogWriter::Create(path);
+  ASSERT_TRUE(w.ok());
+  const Status st = w->Write({"laser_front", s});
+  EXPECT_NE(st.message().find("time_increment"), std::string::npos) << st.message();
+  const Result<LogRecord> back = DecodeRecordBody(EncodeRecordBody({"laser_front", s}));
+  ASSERT_FALSE(back.ok());
+  EXPECT_NE(back.status().message().find("time_increment"), std::string::npos);
 }
 
 TEST(LogFormat, NanRangeIsRejectedOnLoad) {

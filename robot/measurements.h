@@ -23,11 +23,16 @@ struct LaserScan {
   float angle_increment = 0;    // rad per beam (> 0)
   float range_min = 0;          // m; readings below are errors and stored as +inf
   float range_max = 0;          // m; usable maximum
+  float time_increment = 0;     // s from one beam to the next (beam i at stamp + i * time_increment);
+                                // 0 = every beam at `stamp` (unknown, or a laser that does not sweep)
   std::vector<float> ranges;    // m; +inf = no return. Never NaN.
 
   static constexpr float kNoReturn = std::numeric_limits<float>::infinity();
   double BeamAngle(size_t i) const {  // rad in L
     return angle_min + static_cast<double>(i) * angle_increment;
+  }
+  double BeamTime(size_t i) const {  // s after `stamp`
+    return static_cast<double>(i) * time_increment;
   }
   bool operator==(const LaserScan&) const = default;
 };
