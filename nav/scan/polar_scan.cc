@@ -12,6 +12,10 @@ namespace {
 
 constexpr int kMaxBeams = 100000;
 
+void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std::vector<float>& ys,
+                  const std::vector<float>& us, const PolarScan& dst, std::vector<float>* out_range,
+                  std::vector<int32_t>* out_segment);
+
 void FillTrig(PolarScan* s) {
   const int n = s->size();
   s->cos_b.resize(n);
@@ -71,6 +75,9 @@ Result<PolarScan> PrepareRaw(const LaserScan& scan, const ScanPrepOptions& o) {
     return InvalidArgument("scan angle_min/angle_increment must be finite with increment > 0");
   }
   if (!scan.X_BL.IsFinite()) return InvalidArgument("scan mounting pose X_BL is not finite");
+  if (!std::isfinite(scan.time_increment) || scan.time_increment < 0) {
+    return InvalidArgument("scan time_increment must be finite and >= 0");
+  }
   PolarScan s;
   s.X_BS = scan.X_BL;
   s.angle_min = scan.angle_min;
@@ -196,17 +203,12 @@ PolarScan WithoutBins(const PolarScan& scan, const std::vector<uint8_t>& drop) {
 
 void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
                  std::vector<float>* out_range, std::vector<int32_t>* out_segment) {
-  const int n = dst.size();
-  constexpr float kNone = std::numeric_limits<float>::infinity();  // 0 on return
-  out_range->assign(n, kNone);
-  if (out_segment) out_segment->assign(n, -1);
   const float c = static_cast<float>(std::cos(X_DS.theta));
   const float s = static_cast<float>(std::sin(X_DS.theta));
   const float tx = static_cast<float>(X_DS.x), ty = static_cast<float>(X_DS.y);
   const float inv_inc = static_cast<float>(1.0 / dst.angle_increment);
   const float a0 = static_cast<float>(dst.angle_min);
-  const float max_span = static_cast<float>(0.35 / dst.angle_increment);  // bins
-  const float fn = static_cast<float>(n);
+  const float fn = static_cast<float>(dst.size());
   // Pass 1, branch-free over every src bin (so it vectorises): each point in
   // dst's frame and its fractional dst bin u. Invalid bins are skipped below.
   const int m = src.size();
@@ -220,8 +222,24 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
     ys[i] = y;
     us[i] = u + (u < 0 ? wrap_add : (u >= fn ? -wrap_add : 0.0f));
   }
-  // Pass 2: join consecutive points of a segment and sample the joining line
-  // at the dst bearings it spans.
+  SamplePoints(src, xs, ys, us, dst, out_range, out_segment);
+}
+
+namespace {
+
+// Pass 2 of a projection: src's points already in dst's frame (xs, ys) with
+// their fractional dst bins (us); consecutive points of a segment are joined
+// and the joining line sampled at the dst bearings it spans.
+void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std::vector<float>& ys,
+                  const std::vector<float>& us, const PolarScan& dst, std::vector<float>* out_range,
+                  std::vector<int32_t>* out_segment) {
+  const int n = dst.size();
+  constexpr float kNone = std::numeric_limits<float>::infinity();  // 0 on return
+  out_range->assign(n, kNone);
+  if (out_segment) out_segment->assign(n, -1);
+  const float max_span = static_cast<float>(0.35 / dst.angle_increment);  // bins
+  const float fn = static_cast<float>(n);
+  const int m = src.size();
   bool have_prev = false;
   float px = 0, py = 0, pu = 0;
   int32_t pseg = -1;
@@ -271,20 +289,76 @@ void ProjectScan(const PolarScan& src, const Pose2& X_DS, const PolarScan& dst,
   for (float& o : *out_range) o = o == kNone ? 0.0f : o;
 }
 
-Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options) {
+// Below this the motion is none (m, rad): the scan is used as it came, bit for bit.
+constexpr double kStill = 1e-9;
+
+bool Moves(const Pose2& p) { return std::abs(p.x) > kStill || std::abs(p.y) > kStill || std::abs(p.theta) > kStill; }
+
+// `s` (prepared from `scan`, origin at the laser) with the motion applied:
+// the origin moved by X_BB0, and each beam's point moved from the laser at
+// its time to the laser at the stamp, then resampled on s's own grid.
+Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMotion& motion,
+                              const ScanPrepOptions& o) {
+  if (!motion.Finite()) return InvalidArgument("scan motion is not finite");
+  s.X_BS = Moves(motion.X_BB0) ? motion.X_BB0 * scan.X_BL : scan.X_BL;
+  const double sweep = scan.BeamTime(scan.ranges.size() - 1);
+  const ScanMotion relative{Pose2::Identity(), motion.speed_mps, motion.turn_radps};
+  if (!(sweep > 0) || !Moves(relative.X_BBt(sweep))) return s;
+  // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p.
+  const Pose2 X_LB = scan.X_BL.Inverse();
+  const int m = s.size();
+  std::vector<float> xs(m), ys(m), us(m);
+  const double inv_inc = 1.0 / s.angle_increment;
+  for (int i = 0; i < m; ++i) {
+    const Pose2 X_LLt = X_LB * relative.X_BBt(scan.BeamTime(i)) * scan.X_BL;
+    const double lx = s.range[i] * s.cos_b[i], ly = s.range[i] * s.sin_b[i];
+    const double c = std::cos(X_LLt.theta), sn = std::sin(X_LLt.theta);
+    const double x = X_LLt.x + c * lx - sn * ly, y = X_LLt.y + sn * lx + c * ly;
+    xs[i] = static_cast<float>(x);
+    ys[i] = static_cast<float>(y);
+    double u = (std::atan2(y, x) - s.angle_min) * inv_inc;
+    if (s.full_circle) u -= m * std::floor(u / m);
+    us[i] = static_cast<float>(u);
+  }
+  PolarScan out = s;
+  SamplePoints(s, xs, ys, us, s, &out.range, nullptr);
+  for (float& v : out.range) {
+    if (v > o.max_range_m || v < o.min_range_m) v = 0;
+  }
+  Segment(o, &out);
+  return out;
+}
+
+}  // namespace
+
+Pose2 ScanMotion::X_BBt(double t_s) const {
+  const double ds = speed_mps * t_s, dth = turn_radps * t_s;
+  return X_BB0 * Pose2{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
+}
+
+bool ScanMotion::Finite() const { return X_BB0.IsFinite() && std::isfinite(speed_mps) && std::isfinite(turn_radps); }
+
+Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options, const ScanMotion& motion) {
   OM_RETURN_IF_ERROR(options.Validate());
-  return PrepareRaw(scan, options);
+  OM_ASSIGN_OR_RETURN(PolarScan s, PrepareRaw(scan, options));
+  return ApplyMotion(std::move(s), scan, motion, options);
 }
 
 Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
-                               const ScanPrepOptions& options, int bins) {
+                               const ScanPrepOptions& options, int bins,
+                               const std::vector<ScanMotion>& motions) {
   OM_RETURN_IF_ERROR(options.Validate());
   if (scans.empty()) return InvalidArgument("CombineScans: no scans");
+  if (!motions.empty() && motions.size() != scans.size()) {
+    return InvalidArgument("CombineScans: " + std::to_string(motions.size()) + " motions for " +
+                           std::to_string(scans.size()) + " scans");
+  }
   std::vector<PolarScan> parts;
   int total = 0;
   for (size_t k = 0; k < scans.size(); ++k) {
     OM_CHECK(scans[k] != nullptr);
     auto p = PrepareRaw(*scans[k], options);
+    if (p.ok()) p = ApplyMotion(std::move(p).value(), *scans[k], motions.empty() ? ScanMotion{} : motions[k], options);
     if (!p.ok()) return p.status().WithContext("CombineScans: scan " + std::to_string(k));
     total += p->size();
     parts.push_back(std::move(p).value());

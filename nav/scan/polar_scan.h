@@ -63,16 +63,41 @@ struct PolarScan {
   std::vector<Point2> Points() const;
 };
 
-// Preprocesses one laser scan (polar origin = the laser, X_BS = scan.X_BL).
-// Errors: no beams, a non-positive or non-finite increment, more than
-// 100000 beams.
-Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options = {});
+// How the base moved while a scan was taken, for a scan to be used in a base
+// frame B other than the one at its stamp (the base at its first beam, B0),
+// and for a laser that sweeps (LaserScan::time_increment > 0: beam i taken
+// at stamp + i * time_increment) to have each beam put where it was taken.
+// The base is read as moving on an arc at constant speed and turn rate over
+// the sweep (a URG-04LX sweeps 240 degrees in 67 ms).
+struct ScanMotion {
+  Pose2 X_BB0;              // the base at the scan's stamp in the frame B the scan is wanted in
+  double speed_mps = 0;     // m/s, the base's forward speed during the sweep
+  double turn_radps = 0;    // rad/s, its turn rate (counter-clockwise)
+
+  // The base at t_s after the stamp, in B.
+  Pose2 X_BBt(double t_s) const;
+  bool Finite() const;
+};
+
+// Preprocesses one laser scan (polar origin = the laser: X_BS = X_BB0 X_BL).
+// With a sweeping scan (time_increment > 0) and a moving base, every beam's
+// point is moved from where the base was at its time to where it was at the
+// stamp, and the points are resampled on the scan's own bearing grid (joined
+// within segments, nearest surface kept, as ProjectScan); the segments are
+// found again after. A scan that did not sweep, or a base that stood still,
+// is used as it came.
+// Errors: no beams, a non-positive or non-finite increment, a negative or
+// non-finite time_increment, more than 100000 beams, a non-finite motion.
+Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options = {},
+                              const ScanMotion& motion = {});
 
 // One 360-degree scan about the base origin from two (or more) lasers, each
-// placed by its X_BL. `bins` = 0 gives one bin per input beam in total (682 +
-// 682 = 1364 for two URG-04LX). Errors as PrepareScan.
+// placed by its X_BL (and its motion, one per scan or none). `bins` = 0 gives
+// one bin per input beam in total (682 + 682 = 1364 for two URG-04LX). Errors
+// as PrepareScan.
 Result<PolarScan> CombineScans(const std::vector<const LaserScan*>& scans,
-                               const ScanPrepOptions& options = {}, int bins = 0);
+                               const ScanPrepOptions& options = {}, int bins = 0,
+                               const std::vector<ScanMotion>& motions = {});
 
 // Projection of `src` into the polar grid of `dst` (same bin layout, X_BS
 // ignored): `X_DS` places src's origin in dst's origin frame. Consecutive points

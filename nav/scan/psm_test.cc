@@ -94,6 +94,80 @@ TEST(CombineScans, FrontAndRearGiveOne360ScanAboutTheBase) {
   EXPECT_LT(bad, checked / 50);
 }
 
+// Counts the valid bins of `s` (origin at X_WB X_BS) whose range is off the
+// room's range on that bearing by more than `tol_m`.
+std::pair<int, int> OffBins(const PolarScan& s, const PolygonRoom& room, const Pose2& X_WB, double tol_m) {
+  const Pose2 X_WS = X_WB * s.X_BS;
+  int checked = 0, off = 0;
+  for (int j = 0; j < s.size(); ++j) {
+    if (!s.Valid(j)) continue;
+    ++checked;
+    off += std::abs(room.Cast({X_WS.x, X_WS.y}, X_WS.theta + s.Bearing(j)) - s.range[j]) > tol_m;
+  }
+  return {checked, off};
+}
+
+// A URG-04LX sweeps its 682 beams in 67 ms. On a base driving at 0.5 m/s and
+// turning at 1 rad/s its last beam is taken 3.3 cm and 3.8 degrees on from the
+// first; with the motion, PrepareScan puts every beam where the laser was at
+// the stamp (the room's ranges from there, within the 5 mm of a resampling).
+TEST(PrepareScan, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
+  for (unsigned seed : {1u, 2u, 3u, 4u}) {
+    std::mt19937 rng(seed);
+    const PolygonRoom room = testing::RandomRoom(rng);
+    LaserModel m = testing::UrgFront();
+    m.sigma = 0;
+    m.time_increment = 0.1 / 1024;
+    const ScanMotion motion{Pose2::Identity(), 0.5, 1.0};
+    const Pose2 X_WB{0.1, -0.2, 0.4 * seed};
+    const LaserScan swept = CastScan(room, X_WB, m, rng, motion);
+    const auto as_came = PrepareScan(swept);
+    const auto put = PrepareScan(swept, {}, motion);
+    ASSERT_TRUE(as_came.ok() && put.ok());
+    const auto [n0, off0] = OffBins(*as_came, room, X_WB, 0.005);
+    const auto [n1, off1] = OffBins(*put, room, X_WB, 0.005);
+    EXPECT_GT(n1, n0 * 95 / 100) << "seed " << seed;
+    EXPECT_GT(off0, n0 / 2) << "seed " << seed;   // the sweep is seen: most beams are off
+    EXPECT_LT(off1, n1 / 40) << "seed " << seed;  // edges of occluders only
+  }
+}
+
+// The frame the scan is wanted in: X_BB0 moves its origin exactly (no
+// resampling), and two sweeping lasers combine where the base was at each
+// one's stamp.
+TEST(CombineScans, SweepingLasersCombineWhereTheBaseWasAtEachStamp) {
+  std::mt19937 rng(5);
+  const PolygonRoom room = testing::RandomRoom(rng);
+  LaserModel f = testing::UrgFront(), r = testing::UrgRear();
+  f.sigma = r.sigma = 0;
+  f.time_increment = r.time_increment = 0.1 / 1024;
+  const Pose2 X_WB{0.2, -0.1, 0.3};
+  const ScanMotion front{Pose2::Identity(), 0.4, -0.8};
+  // The rear laser 50 ms after the front: the base 2 cm on.
+  const ScanMotion rear{front.X_BBt(0.05), 0.4, -0.8};
+  const LaserScan sf = CastScan(room, X_WB, f, rng, front);
+  const LaserScan sr = CastScan(room, X_WB * rear.X_BB0, r, rng, rear);
+  const auto still = PrepareScan(sr, {}, {rear.X_BB0, 0, 0});
+  ASSERT_TRUE(still.ok());
+  EXPECT_EQ(still->X_BS, rear.X_BB0 * sr.X_BL);
+  EXPECT_EQ(still->range, PrepareScan(sr)->range);
+  auto c = CombineScans({&sf, &sr}, {}, 0, {front, rear});
+  auto as_came = CombineScans({&sf, &sr});
+  ASSERT_TRUE(c.ok() && as_came.ok()) << c.status().message();
+  const auto [n, off] = OffBins(*c, room, X_WB, 0.005);
+  const auto [n0, off0] = OffBins(*as_came, room, X_WB, 0.005);
+  EXPECT_GT(n, 1100);
+  EXPECT_GT(off0, n0 / 2);
+  EXPECT_LT(off, n / 40);
+  EXPECT_FALSE(CombineScans({&sf, &sr}, {}, 0, {front}).ok());  // one motion per scan
+  ScanMotion bad = front;
+  bad.turn_radps = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(PrepareScan(sf, {}, bad).ok());
+  LaserScan bad_dt = sf;
+  bad_dt.time_increment = -1e-4f;
+  EXPECT_FALSE(PrepareScan(bad_dt).ok());
+}
+
 TEST(SeenThrough, FindsThePointsOfAThingThatMovedAndNothingStatic) {
   // A person (0.4 x 0.5 m box) 1.5 m ahead of a URG in a random room moves
   // 0.8 m to the side between two scans taken 0.3 m apart. Placed at the

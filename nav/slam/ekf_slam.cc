@@ -312,7 +312,9 @@ void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
     X_OB_arrival_ = X_OB_arrival_ * Arc(0.5 * (odometry.left_m + odometry.right_m),
                                         (odometry.right_m - odometry.left_m) / b);
     const double dt = odometry_stamp_ ? (odometry.stamp - *odometry_stamp_).seconds() : 0;
-    const bool rate = dt > 0 && dt <= kOdometryExtrapolationS;
+    // A speed from messages under a millisecond apart is not a measurement
+    // (map replay joins two references by three messages a microsecond apart).
+    const bool rate = dt >= kMinOdometryDtS && dt <= kOdometryExtrapolationS;
     odometry_speed_mps_ = rate ? 0.5 * (odometry.left_m + odometry.right_m) / dt : 0;
     odometry_turn_radps_ = rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0;
     odometry_stamp_ = odometry.stamp;
@@ -322,6 +324,20 @@ void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
     return;
   }
   AddOdometryNow(odometry);
+}
+
+EkfSlam::ArrivedScan EkfSlam::Arrive(const LaserScan& scan) const {
+  const double dt = odometry_stamp_ ? (scan.stamp - *odometry_stamp_).seconds() : 0;
+  const bool fresh = std::abs(dt) <= kOdometryExtrapolationS;
+  return {scan, OdometryPoseAt(scan.stamp), fresh ? odometry_speed_mps_ : 0, fresh ? odometry_turn_radps_ : 0};
+}
+
+ScanMotion EkfSlam::MotionOf(const ArrivedScan& a) const {
+  // X_OB_ and the arrival pose are the same sums while nothing is held: below
+  // a nanometre their difference is rounding, and the scan is where it came.
+  Pose2 X_BB0 = X_OB_.Between(a.X_OB);
+  if (std::max({std::abs(X_BB0.x), std::abs(X_BB0.y), std::abs(X_BB0.theta)}) < 1e-9) X_BB0 = Pose2::Identity();
+  return {X_BB0, a.speed_mps, a.turn_radps};
 }
 
 Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
@@ -988,10 +1004,10 @@ void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
       ++stats_.scans_ignored;
       return;
     }
-    ProcessAlone(scan);
+    ProcessAlone(Arrive(scan));
     return;
   }
-  ArrivedScan arrived{scan, OdometryPoseAt(scan.stamp)};
+  ArrivedScan arrived = Arrive(scan);
   const bool primary = id == options_.lasers.front();
   if (primary) {
     const double gap = primary_stamp_ ? (scan.stamp - *primary_stamp_).seconds() : 0;
@@ -1004,7 +1020,7 @@ void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
   if (primary) {
     if (held_primary_) ReleaseHeld(nullptr);
     if (last_secondary_ && near(*last_secondary_)) {
-      ProcessPair(arrived, std::move(*last_secondary_));
+      ProcessPair(arrived, *last_secondary_);
       last_secondary_.reset();
       return;
     }
@@ -1031,24 +1047,27 @@ double EkfSlam::PairWindow() const {
   return std::max(options_.pair_max_dt_s, std::min(0.5 * primary_period_s_, kMaxPairWindowS));
 }
 
-void EkfSlam::ProcessAlone(const LaserScan& scan) {
-  auto p = PrepareScan(scan, options_.prep);
+void EkfSlam::ProcessAlone(const ArrivedScan& scan) {
+  auto p = PrepareScan(scan.scan, options_.prep, MotionOf(scan));
   if (!p.ok()) {
     ++stats_.scans_ignored;
     return;
   }
-  ProcessScan(scan.stamp, *p);
+  ProcessScan(scan.scan.stamp, *p);
 }
 
-void EkfSlam::ProcessPair(const ArrivedScan& primary, ArrivedScan secondary) {
-  // The secondary's mounting in the primary's base frame: the odometry
-  // between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL.
-  secondary.scan.X_BL = primary.X_OB.Between(secondary.X_OB) * secondary.scan.X_BL;
-  auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep);
+void EkfSlam::ProcessPair(const ArrivedScan& primary, const ArrivedScan& secondary) {
+  // Both in the filter's base frame: the primary where it was taken, the
+  // secondary moved on by the odometry between the two scans,
+  // X_BpBs = X_OBp^-1 X_OBs.
+  const ScanMotion mp = MotionOf(primary);
+  const ScanMotion ms{mp.X_BB0 * primary.X_OB.Between(secondary.X_OB), secondary.speed_mps,
+                      secondary.turn_radps};
+  auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep, 0, {mp, ms});
   if (!c.ok()) {  // one of them is broken (no beams, bad geometry): the primary alone, if it is good
     ++stats_.scans_ignored;
     ++stats_.scans_alone;
-    ProcessAlone(primary.scan);
+    ProcessAlone(primary);
     return;
   }
   ProcessScan(primary.scan.stamp, *c);
@@ -1058,10 +1077,10 @@ void EkfSlam::ReleaseHeld(ArrivedScan* partner) {
   const ArrivedScan primary = std::move(*held_primary_);
   held_primary_.reset();
   if (partner) {
-    ProcessPair(primary, std::move(*partner));
+    ProcessPair(primary, *partner);
   } else {
     ++stats_.scans_alone;
-    ProcessAlone(primary.scan);
+    ProcessAlone(primary);
   }
   std::vector<Odometry> odometry;
   odometry.swap(held_odometry_);

@@ -177,6 +177,15 @@
 // a partner within the window either side is processed alone (`scans_alone`);
 // a scan of the other laser without one is dropped (`scans_ignored`), and so
 // is a broken one (no beams, bad geometry), its primary processed alone.
+//
+// Every scan (alone or a pair's two) is prepared with its ScanMotion
+// (nav/scan/polar_scan.h): X_BB0 = X_OB_^-1 X_OB(stamp), where it was taken
+// in the filter's base frame (the identity where the scan is stamped at the
+// filter's last odometry message: the simulator, a CARMEN log's laser lines;
+// not two URG-04LX on their own clocks), and the newest odometry message's
+// speed and turn rate, with which a sweeping laser's beams (time_increment >
+// 0) are put where the laser was at the stamp (docs/slam.md, "A laser that
+// sweeps"). The rear scan of a pair is X_BB0p X_BpBs.
 #pragma once
 
 #include <Eigen/Core>
@@ -514,12 +523,18 @@ class EkfSlam : public SensorSink {
   // Pairing of front/rear scans (see "Two lasers" above).
   struct ArrivedScan {
     LaserScan scan;
-    Pose2 X_OB;  // odometry pose at its stamp (OdometryPoseAt when it arrived)
+    Pose2 X_OB;              // odometry pose at its stamp (OdometryPoseAt when it arrived)
+    double speed_mps = 0;    // m/s, the newest odometry's speed then (0 if stale): its sweep's motion
+    double turn_radps = 0;   // rad/s, likewise
   };
+  ArrivedScan Arrive(const LaserScan& scan) const;
+  // Where `a` was taken in the filter's base frame (X_OB_), and its sweep.
+  ScanMotion MotionOf(const ArrivedScan& a) const;
   Pose2 X_OB_arrival_;  // odometry integrated in arrival order (ahead of X_OB_ while a scan is held)
   std::optional<Time> odometry_stamp_;  // of the newest usable odometry message
   double odometry_speed_mps_ = 0, odometry_turn_radps_ = 0;  // m/s, rad/s of its step
   static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved
+  static constexpr double kMinOdometryDtS = 1e-3;         // s; messages closer together give no speed
   Pose2 OdometryPoseAt(Time stamp) const;  // X_OB_arrival_ moved on to `stamp` (see above)
   std::optional<Time> primary_stamp_;          // of the newest primary scan
   double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
@@ -545,8 +560,8 @@ class EkfSlam : public SensorSink {
   void AddScanDecided(std::string_view sensor_id, const LaserScan& scan);
   void AddOdometryDecided(const Odometry& odometry);  // arrival pose; held or applied
   void AddOdometryNow(const Odometry& odometry);
-  void ProcessAlone(const LaserScan& scan);          // one laser's scan, prepared and processed
-  void ProcessPair(const ArrivedScan& primary, ArrivedScan secondary);  // combined in primary's frame
+  void ProcessAlone(const ArrivedScan& scan);       // one laser's scan, prepared and processed
+  void ProcessPair(const ArrivedScan& primary, const ArrivedScan& secondary);  // combined in the filter's base frame
   // held_primary_ processed with `partner` (nullptr: alone), then the odometry held with it.
   void ReleaseHeld(ArrivedScan* partner);
 };

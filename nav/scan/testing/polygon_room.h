@@ -103,25 +103,31 @@ struct LaserModel {
   double range_min = 0.02;                // m
   double range_max = 4.0;                 // m
   double sigma = 0.01;                    // m, Gaussian range noise
+  double time_increment = 0;              // s per beam (URG-04LX: 0.1 / 1024); 0 = one instant
   Pose2 X_BL;                             // mounting pose
 };
 
 inline LaserModel UrgFront() { return LaserModel{.X_BL = {0.17, 0, 0}}; }
 inline LaserModel UrgRear() { return LaserModel{.X_BL = {-0.17, 0, std::numbers::pi}}; }
 
-// A scan of `room` from base pose X_WB with seeded noise.
+// A scan of `room` from base pose X_WB with seeded noise; with a `motion`
+// (and m.time_increment > 0) a sweeping scan: beam i is cast from the base at
+// X_WB motion.X_BBt(i time_increment) (motion.X_BB0 ignored), X_WB being the
+// base at the stamp.
 inline LaserScan CastScan(const PolygonRoom& room, const Pose2& X_WB, const LaserModel& m,
-                          std::mt19937& rng) {
+                          std::mt19937& rng, const ScanMotion& motion = {}) {
   std::normal_distribution<double> N(0, m.sigma);
+  const ScanMotion sweep{Pose2::Identity(), motion.speed_mps, motion.turn_radps};
   LaserScan s;
+  s.time_increment = static_cast<float>(m.time_increment);
   s.X_BL = m.X_BL;
   s.angle_min = static_cast<float>(m.angle_min);
   s.angle_increment = static_cast<float>(m.angle_increment);
   s.range_min = static_cast<float>(m.range_min);
   s.range_max = static_cast<float>(m.range_max);
-  const Pose2 X_WL = X_WB * m.X_BL;
   s.ranges.resize(m.beams);
   for (int i = 0; i < m.beams; ++i) {
+    const Pose2 X_WL = X_WB * sweep.X_BBt(s.BeamTime(i)) * m.X_BL;
     const double r = room.Cast({X_WL.x, X_WL.y}, X_WL.theta + s.BeamAngle(i));
     const double noisy = r + (m.sigma > 0 ? N(rng) : 0.0);
     s.ranges[i] = (std::isfinite(r) && r <= m.range_max && noisy >= m.range_min)
