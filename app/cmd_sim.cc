@@ -14,6 +14,8 @@
 #include "app/command.h"
 #include "app/route_driver.h"
 #include "config/yaml_loader.h"
+#include "nav/slam/trajectory.h"
+#include "robot/file_io.h"
 #include "robot/log_replay.h"
 #include "sim/rng.h"
 #include "sim/sim_robot.h"
@@ -128,11 +130,13 @@ struct Script {
 
 struct DriveArgs {
   std::string world = "floor", start = "corridor", waypoints, script, out;
+  std::string truth;  // ground-truth trajectory file to write (X_WB at every physics step), empty = none
   std::string laser_phase;  // s per laser, "A,B" (empty: every laser scans at t = 0 mod its period)
   double laser_rate_hz = sim::UrgOptions{}.rate_hz;  // Hz, scans per second of every laser
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
+  bool laser_sweep = false;  // each beam where the base is at its time (the URG-04LX's 67 ms sweep)
 };
 
 // Front clearance from the last front scan (+inf before the first).
@@ -156,6 +160,7 @@ Status RunDrive(const DriveArgs& a) {
   const RobotDescription description;
   sim::SimOptions sim_options{.seed = a.seed};
   sim_options.laser.rate_hz = a.laser_rate_hz;
+  sim_options.laser.sweep = a.laser_sweep;
   if (!a.laser_phase.empty()) {
     OM_ASSIGN_OR_RETURN(sim_options.laser_phase_s, ParseNumbers(a.laser_phase, ',', "--laser-phase"));
   }
@@ -188,6 +193,7 @@ Status RunDrive(const DriveArgs& a) {
   double script_t = 0;
   size_t step_i = 0;
   int64_t contacts = 0;
+  std::vector<nav::TimedPose> truth{{robot.Now().seconds(), robot.ground_truth()}};
   while (robot.Now() < end) {
     VelocityCommand c;
     if (driver) {
@@ -203,11 +209,19 @@ Status RunDrive(const DriveArgs& a) {
     c.stamp = robot.Now();
     rec->AddCommand(c);
     OM_RETURN_IF_ERROR(robot.base().Send(c));
-    OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + control, tee));
+    if (a.truth.empty()) {
+      OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + control, tee));
+    } else {  // step by step, the ground truth at each
+      for (const Time until = robot.Now() + control; robot.Now() < until;) {
+        OM_RETURN_IF_ERROR(robot.SpinUntil(robot.Now() + model->step(), tee));
+        truth.push_back({robot.Now().seconds(), robot.ground_truth()});
+      }
+    }
     contacts += robot.state().base.in_contact;
   }
   OM_RETURN_IF_ERROR(robot.base().Stop());
   OM_RETURN_IF_ERROR(rec->Close());
+  if (!a.truth.empty()) OM_RETURN_IF_ERROR(WriteFileAtomically(a.truth, nav::FormatTrajectory(truth)));
   const Pose2 t = robot.ground_truth(), o = robot.state().odometry.X_OB;
   const nlohmann::json j = {{"log", a.out}, {"world", world.name}, {"seconds", robot.Now().seconds()},
                             {"records", rec->records_written()},
@@ -371,7 +385,11 @@ void Add(CommandContext& ctx) {
                 "s per laser, \"A,B\": delay of each laser's first scan (lasers on their own clocks)");
   d->add_option("--laser-rate", drive->laser_rate_hz, "Hz, scans per second of every laser (a whole fraction "
                 "of the 100 Hz physics)")->capture_default_str();
+  d->add_flag("--laser-sweep", drive->laser_sweep, "beams taken one after another as the laser's mirror turns "
+              "(67 ms per URG-04LX scan, each beam where the base then is); default: each scan from one pose");
   d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();
+  d->add_option("--truth", drive->truth, "ground-truth trajectory to write (X_WB at every physics step, the "
+                "trajectory format; for eval trajectory --reference)");
   ctx.OnRun(d, [drive] { return RunDrive(*drive); });
 
   auto bench = std::make_shared<BenchArgs>();

@@ -171,5 +171,64 @@ TEST(RayWorlds, TiltedBaseCastsIntoTheFloorAndWallsIn3D) {
   EXPECT_NEAR(robot.SimulateScan(0).ranges[front], r15, 3 * 0.01 + 1e-3);
 }
 
+// With laser.sweep each beam is cast from where the base is at its time
+// (stamp + k / (rate * steps_per_turn)), and the scan is delivered when its
+// last beam is taken: driving at 0.5 m/s and turning at 0.8 rad/s, every
+// exact reading is the room's distance from the laser at its beam's time,
+// not at the stamp's (there a fifth or more of the beams are off by 5 mm).
+TEST(Urg04lx, ASweepingScanCastsEachBeamWhereTheBaseIsAtItsTime) {
+  SimOptions options{.seed = 3};
+  options.laser.noise = false;
+  options.laser.quantize_mm = false;
+  options.laser.sweep = true;
+  auto model = Model(options);
+  ASSERT_EQ(model->sweep_steps(), 7);  // 681 beams x 97.66 us = 66.5 ms, delivered at the 7th 10 ms step
+  struct Scans : SensorSink {
+    const SimulatedRobot* robot = nullptr;
+    std::vector<std::pair<Time, LaserScan>> got;  // delivery time, scan
+    void AddScan(std::string_view id, const LaserScan& s) override {
+      if (id == "laser_front") got.push_back({robot->Now(), s});
+    }
+    void AddImage(std::string_view, const OmniImage&) override {}
+    void AddOdometry(const Odometry&) override {}
+  } sink;
+  SimulatedRobot robot(model, {0.0, -0.6, 0.0});
+  sink.robot = &robot;
+  ASSERT_TRUE(robot.base().Send({.linear_mps = 0.5, .angular_radps = 0.8}).ok());
+  std::vector<Pose2> truth{robot.ground_truth()};  // per physics step
+  while (robot.Now() < Time::FromSeconds(2.5)) {
+    ASSERT_TRUE(robot.SpinUntil(robot.Now() + model->step(), sink).ok());
+    truth.push_back(robot.ground_truth());
+  }
+  const Pose2 X_BL = model->lasers()[0].X_BL;
+  int scans = 0;
+  for (const auto& [delivered, scan] : sink.got) {
+    EXPECT_EQ((delivered - scan.stamp).nanoseconds(), 70'000'000);
+    EXPECT_FLOAT_EQ(scan.time_increment, static_cast<float>(0.1 / 1024));
+    if (scan.stamp < Time::FromSeconds(1)) continue;  // the base at speed
+    ++scans;
+    int checked = 0, off_at_stamp = 0;
+    const Pose2 X_WL0 = truth[scan.stamp.nanoseconds() / 10'000'000] * X_BL;
+    for (size_t k = 0; k < scan.ranges.size(); ++k) {
+      if (!std::isfinite(scan.ranges[k])) continue;
+      const double u = (scan.stamp.seconds() + scan.BeamTime(k)) * 100;
+      const size_t j = static_cast<size_t>(u);
+      const double f = u - static_cast<double>(j);
+      const Pose2 &a = truth[j], &b = truth[j + 1];
+      const Pose2 X_WL = Pose2{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), a.theta + f * (b.theta - a.theta)} * X_BL;
+      double c = 0;
+      const double at = X_WL.theta + scan.BeamAngle(k), at0 = X_WL0.theta + scan.BeamAngle(k);
+      const double r = AnalyticDistance(X_WL.x, X_WL.y, std::cos(at), std::sin(at), &c);
+      const double r0 = AnalyticDistance(X_WL0.x, X_WL0.y, std::cos(at0), std::sin(at0), &c);
+      EXPECT_NEAR(scan.ranges[k], r, 1e-4) << "beam " << k << " of the scan at " << scan.stamp.seconds();
+      off_at_stamp += std::abs(scan.ranges[k] - r0) > 0.005;
+      ++checked;
+    }
+    EXPECT_GT(checked, 400);
+    EXPECT_GT(off_at_stamp, checked / 5);
+  }
+  EXPECT_GE(scans, 14);
+}
+
 }  // namespace
 }  // namespace omnimerge::sim

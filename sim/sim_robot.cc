@@ -1,9 +1,17 @@
 #include "sim/sim_robot.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace omnimerge::sim {
 namespace {
+
+// |cos| of the angle between a ray of unit direction (dx, dy) and the normal of `g`.
+double Incidence(const worlds::Segment2& g, double dx, double dy) {
+  const double ex = g.b.x - g.a.x, ey = g.b.y - g.a.y;
+  const double len2 = ex * ex + ey * ey;
+  return len2 > 0 ? std::abs(dx * ey - dy * ex) / std::sqrt(len2) : 0;
+}
 
 // k when a / b is (within 1e-9) the whole number k >= 1, else an error.
 Result<int64_t> WholeRatio(double a, double b, const std::string& what) {
@@ -83,6 +91,9 @@ Result<std::shared_ptr<const SimModel>> SimModel::Create(const SimGeometry& geom
   m->triangle_material_ = geometry.mesh.triangle_material;
   m->reflectivity_ = geometry.reflectivity;
   m->fan_ = FanTable(options.laser.angle_min(), options.laser.angle_increment(), options.laser.beams());
+  if (options.laser.sweep) {
+    m->sweep_steps_ = static_cast<int64_t>(std::ceil(options.laser.sweep_s() * options.physics_rate_hz - 1e-9));
+  }
   return std::shared_ptr<const SimModel>(std::move(m));
 }
 
@@ -102,6 +113,9 @@ uint64_t SimState::Hash() const {
   for (const Rng& r : laser_rng) r.HashInto(h);
   h.Add(scans);
   h.Add(odometry_messages);
+  for (const Pose2& p : recent_X_WB) {
+    for (double v : {p.x, p.y, p.theta}) h.Add(v);
+  }
   return h.value();
 }
 
@@ -111,6 +125,7 @@ SimulatedRobot::SimulatedRobot(std::shared_ptr<const SimModel> model, const Pose
   OM_CHECK(model_ != nullptr && X_WB.IsFinite());
   const uint64_t seed = seed_override.value_or(model_->options().seed);
   state_.base.X_WB = X_WB;
+  if (model_->sweep_steps() > 0) state_.recent_X_WB = {X_WB};
   state_.odometry_rng = Rng(StreamSeed(seed, kOdometryStream));
   for (size_t i = 0; i < model_->lasers().size(); ++i) {
     state_.laser_rng.emplace_back(StreamSeed(seed, kLaserStreamBase + i));
@@ -144,6 +159,11 @@ void SimulatedRobot::Step() {
                  &state_.odometry_rng, &state_.odometry);
   ++state_.step;
   state_.delivered = false;
+  if (const int64_t keep = model_->sweep_steps() + 1; keep > 1) {
+    std::vector<Pose2>& r = state_.recent_X_WB;
+    r.push_back(state_.base.X_WB);
+    if (static_cast<int64_t>(r.size()) > keep) r.erase(r.begin(), r.end() - keep);
+  }
 }
 
 Status SimulatedRobot::SpinUntil(Time until, SensorSink& sink) {
@@ -166,9 +186,11 @@ void SimulatedRobot::Deliver(SensorSink& sink) {
     ++state_.odometry_messages;
   }
   if (!model_->options().lasers) return;
+  // A sweeping scan is delivered when its last beam is taken.
+  const int64_t start = n - model_->sweep_steps();
   for (size_t i = 0; i < model_->lasers().size(); ++i) {
     const LaserModel& l = model_->lasers()[i];
-    if (n < l.phase_steps || (n - l.phase_steps) % l.period_steps != 0) continue;
+    if (start < l.phase_steps || (start - l.phase_steps) % l.period_steps != 0) continue;
     const LaserScan scan = SimulateScan(static_cast<int>(i));
     sink.AddScan(l.id, scan);
     ++state_.scans;
@@ -177,21 +199,58 @@ void SimulatedRobot::Deliver(SensorSink& sink) {
 
 LaserScan SimulatedRobot::SimulateScan(int index) {
   const bool tilted = state_.roll_rad != 0 || state_.pitch_rad != 0;
-  CastLaser(index, tilted, &truth_);
   LaserScan scan;
   scan.stamp = Now();
   scan.X_BL = model_->lasers()[index].X_BL;
+  const int64_t sweep = model_->sweep_steps();
+  if (sweep == 0) {
+    CastLaser(index, tilted, &truth_);
+  } else {
+    // Beam k at t_k = stamp + k dt_beam, the base interpolated between the
+    // two physics steps around it (recent_X_WB[j] is at step - (size - 1 - j)).
+    const UrgOptions& o = model_->options().laser;
+    scan.stamp = Now() - Duration::FromNanoseconds(sweep * model_->step().nanoseconds());
+    scan.time_increment = static_cast<float>(o.time_increment());
+    const std::vector<Pose2>& r = state_.recent_X_WB;
+    const double first = static_cast<double>(r.size() - 1 - sweep);  // steps into r of the stamp
+    beam_X_WB_.resize(o.beams());
+    for (int k = 0; k < o.beams(); ++k) {
+      const double u = std::clamp(first + scan.BeamTime(k) * model_->options().physics_rate_hz, 0.0,
+                                  static_cast<double>(r.size() - 1));
+      const size_t j = std::min(static_cast<size_t>(u), r.size() - 1);
+      const Pose2& a = r[j];
+      const Pose2& b = r[std::min(j + 1, r.size() - 1)];
+      const double f = u - static_cast<double>(j);
+      beam_X_WB_[k] = {a.x + f * (b.x - a.x), a.y + f * (b.y - a.y),
+                       a.theta + f * NormalizeAngle(b.theta - a.theta)};
+    }
+    CastLaser(index, tilted, &truth_, &beam_X_WB_);
+  }
   FillUrgScan(model_->options().laser, truth_, &state_.laser_rng[index], &scan);
   return scan;
 }
 
-void SimulatedRobot::CastLaser(int index, bool use_3d, std::vector<BeamTruth>* out) {
+void SimulatedRobot::CastLaser(int index, bool use_3d, std::vector<BeamTruth>* out,
+                               const std::vector<Pose2>* beam_X_WB) {
   const SimModel& m = *model_;
   const LaserModel& l = m.lasers()[index];
   const FanTable& fan = m.fan();
   const double max_range = m.options().laser.range_max_m;
-  const Pose2 X_WL = state_.base.X_WB * l.X_BL;
+  OM_CHECK(beam_X_WB == nullptr || static_cast<int>(beam_X_WB->size()) == fan.size());
   out->assign(fan.size(), BeamTruth{LaserScan::kNoReturn, 0});
+  if (!use_3d && beam_X_WB) {
+    const SegmentGrid& grid = m.grid(l.grid);
+    for (int k = 0; k < fan.size(); ++k) {
+      const Pose2 X_WL = (*beam_X_WB)[k] * l.X_BL;
+      const double heading = X_WL.theta + fan.angle_min + k * fan.angle_increment;
+      const RayHit h = grid.CastRay({X_WL.x, X_WL.y}, heading, max_range);
+      if (!h.hit()) continue;
+      (*out)[k] = {h.distance, m.Reflectivity(grid.segments()[h.segment].material) *
+                                   Incidence(grid.segments()[h.segment], std::cos(heading), std::sin(heading))};
+    }
+    return;
+  }
+  const Pose2 X_WL = state_.base.X_WB * l.X_BL;
   if (!use_3d) {
     const SegmentGrid& grid = m.grid(l.grid);
     grid.CastFan(X_WL, fan, max_range, &scratch_, &hits_);
@@ -200,28 +259,32 @@ void SimulatedRobot::CastLaser(int index, bool use_3d, std::vector<BeamTruth>* o
       if (!hits_[k].hit()) continue;
       const worlds::Segment2& g = grid.segments()[hits_[k].segment];
       const double dx = c * fan.cos_k[k] - s * fan.sin_k[k], dy = s * fan.cos_k[k] + c * fan.sin_k[k];
-      const double ex = g.b.x - g.a.x, ey = g.b.y - g.a.y;
-      const double len2 = ex * ex + ey * ey;
-      const double cos_inc = len2 > 0 ? std::abs(dx * ey - dy * ex) / std::sqrt(len2) : 0;
-      (*out)[k] = {hits_[k].distance, m.Reflectivity(g.material) * cos_inc};
+      (*out)[k] = {hits_[k].distance, m.Reflectivity(g.material) * Incidence(g, dx, dy)};
     }
     return;
   }
   // 3D: R_WB = Rz(theta) Ry(pitch) Rx(roll); base origin on the floor.
   const double cr = std::cos(state_.roll_rad), sr = std::sin(state_.roll_rad);
   const double cp = std::cos(state_.pitch_rad), sp = std::sin(state_.pitch_rad);
-  const double cy = std::cos(state_.base.X_WB.theta), sy = std::sin(state_.base.X_WB.theta);
-  const double R[3][3] = {{cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr},
-                          {sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr},
-                          {-sp, cp * sr, cp * cr}};
+  const double cl = std::cos(l.X_BL.theta), sl = std::sin(l.X_BL.theta);
+  double R[3][3] = {};
+  Vec3 from{};
   auto rot = [&](double x, double y, double z) {
     return Vec3{R[0][0] * x + R[0][1] * y + R[0][2] * z, R[1][0] * x + R[1][1] * y + R[1][2] * z,
                 R[2][0] * x + R[2][1] * y + R[2][2] * z};
   };
-  const Vec3 o = rot(l.X_BL.x, l.X_BL.y, l.height_m);
-  const Vec3 from{state_.base.X_WB.x + o.x, state_.base.X_WB.y + o.y, o.z};
-  const double cl = std::cos(l.X_BL.theta), sl = std::sin(l.X_BL.theta);
+  auto place = [&](const Pose2& X_WB) {
+    const double cy = std::cos(X_WB.theta), sy = std::sin(X_WB.theta);
+    const double rows[3][3] = {{cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr},
+                               {sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr},
+                               {-sp, cp * sr, cp * cr}};
+    std::copy(&rows[0][0], &rows[0][0] + 9, &R[0][0]);
+    const Vec3 o = rot(l.X_BL.x, l.X_BL.y, l.height_m);
+    from = {X_WB.x + o.x, X_WB.y + o.y, o.z};
+  };
+  place(state_.base.X_WB);
   for (int k = 0; k < fan.size(); ++k) {
+    if (beam_X_WB) place((*beam_X_WB)[k]);
     const double bx = cl * fan.cos_k[k] - sl * fan.sin_k[k], by = sl * fan.cos_k[k] + cl * fan.sin_k[k];
     const Vec3 d = rot(bx, by, 0);
     const RayHit3 h = m.ray_world().CastRay(from, d, max_range);

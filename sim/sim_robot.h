@@ -107,6 +107,8 @@ class SimModel {
   const std::vector<worlds::Segment2>& collision() const { return collision_; }
   const RayWorld3d& ray_world() const { return ray_world_; }
   const FanTable& fan() const { return fan_; }
+  // Physics steps from a sweeping scan's first beam to its delivery (0 without laser.sweep).
+  int64_t sweep_steps() const { return sweep_steps_; }
   double Reflectivity(int32_t material) const {
     return material >= 0 && material < static_cast<int32_t>(reflectivity_.size())
                ? reflectivity_[material] : 1.0;
@@ -129,6 +131,7 @@ class SimModel {
   std::vector<int32_t> triangle_material_;
   std::vector<double> reflectivity_;
   FanTable fan_;
+  int64_t sweep_steps_ = 0;
 };
 
 // Everything that changes during a run. Copy it to snapshot a run, compare or
@@ -143,6 +146,8 @@ struct SimState {
   Rng odometry_rng;               // noise stream of the odometry
   std::vector<Rng> laser_rng;     // one noise stream per laser
   int64_t scans = 0, odometry_messages = 0;  // counts delivered
+  std::vector<Pose2> recent_X_WB; // ground truth at the last sweep_steps + 1 steps, newest last
+                                  // (laser.sweep only; one entry after construction or a kidnap)
 
   uint64_t Hash() const;
   bool operator==(const SimState&) const = default;
@@ -173,11 +178,16 @@ class SimulatedRobot : public Robot {
   void SetTilt(double roll_rad, double pitch_rad);
   const SimModel& model() const { return *model_; }
 
-  // Simulates laser `index` (SimModel::lasers()) from the current state.
+  // Simulates laser `index` (SimModel::lasers()) from the current state; with
+  // laser.sweep, the scan whose first beam was taken sweep_steps() ago and
+  // whose last is taken now (beams before the oldest pose kept are cast from it).
   LaserScan SimulateScan(int index);
   // The exact geometry of every beam of laser `index` (no noise), 2D path
-  // when the base is level and use_3d is false, else Bullet.
-  void CastLaser(int index, bool use_3d, std::vector<BeamTruth>* out);
+  // when the base is level and use_3d is false, else Bullet. With
+  // `beam_X_WB` (one base pose per beam), beam k is cast from beam_X_WB[k];
+  // else every beam from the current pose.
+  void CastLaser(int index, bool use_3d, std::vector<BeamTruth>* out,
+                 const std::vector<Pose2>* beam_X_WB = nullptr);
 
  private:
   class SimBase : public Base {
@@ -198,6 +208,7 @@ class SimulatedRobot : public Robot {
   SegmentGrid::Scratch scratch_;
   std::vector<RayHit> hits_;
   std::vector<BeamTruth> truth_;
+  std::vector<Pose2> beam_X_WB_;
 };
 
 // The seeds for the noise streams of `options.seed`.

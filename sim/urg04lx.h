@@ -18,8 +18,13 @@
 //     further off than that); then clamped to [range_min_m, range_max_m] and
 //     rounded to whole millimetres as the device reports them.
 // The no-return decision uses the true distance, so "no return" happens
-// exactly where the surface is beyond range. The whole sweep is taken from
-// one pose (the 67 ms sweep time of the real device is not modelled).
+// exactly where the surface is beyond range.
+// The sweep: the mirror turns once per scan (1 / rate_hz), so consecutive
+// steps are 1 / (rate_hz * steps_per_turn) apart (97.7 us) and the 682
+// beams take 66.5 ms. With `sweep` each beam is cast from where the base is
+// at its time and the scan is delivered when its last beam is taken, stamped
+// with its first (LaserScan::time_increment); without, the whole scan is
+// taken from one pose, as before (the default: the tests' drives).
 #pragma once
 
 #include <vector>
@@ -46,8 +51,11 @@ struct UrgOptions {
   double max_incidence_deg = 80;  // deg, weakest return seen (reflectivity 1)
   bool quantize_mm = true;        // round readings to whole millimetres
   bool noise = true;              // false: exact ranges (still quantised)
+  bool sweep = false;             // beams one after another as the mirror turns (see above); false: one pose
 
   int beams() const { return last_step - first_step + 1; }
+  double time_increment() const { return 1.0 / (rate_hz * steps_per_turn); }  // s, step to step
+  double sweep_s() const { return (beams() - 1) * time_increment(); }         // s, first beam to last
   double angle_increment() const;  // rad
   double angle_min() const;        // rad, of beam 0 (= first_step)
   // Standard deviation of the reading at true distance r (m -> m).
@@ -72,6 +80,7 @@ struct UrgOptions {
     v("max_incidence", max_incidence_deg, "deg");
     v("quantize_mm", quantize_mm, "bool");
     v("noise", noise, "bool");
+    v("sweep", sweep, "bool");
   }
 };
 
