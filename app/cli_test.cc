@@ -395,8 +395,8 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
 // log with time_increment 0 (the sweep unknown): each scan looks taken half a
 // sweep later, its heading off by the turn over 33 ms (0.6 degrees rms on this
 // loop). Measured against the drive's ground truth (`drive --truth`): heading
-// 0.21 -> 0.67 degrees rms, position 0.016 -> 0.023 m, consistency 0.0078 ->
-// 0.0093 m (the drive without the sweep: 0.0081 m).
+// 0.16 against 0.67 degrees rms, position 0.014 against 0.023 m, consistency
+// 0.0078 against 0.0093 m (the drive without the sweep: 0.0081 m).
 TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   using namespace omnimerge;
   const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";

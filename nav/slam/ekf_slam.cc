@@ -311,39 +311,59 @@ void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
     const double b = options_.odometry.wheel_base_m;
     X_OB_arrival_ = X_OB_arrival_ * Arc(0.5 * (odometry.left_m + odometry.right_m),
                                         (odometry.right_m - odometry.left_m) / b);
-    const double dt = odometry_stamp_ ? (odometry.stamp - *odometry_stamp_).seconds() : 0;
+    const double dt = marks_.empty() ? 0 : (odometry.stamp - marks_.back().stamp).seconds();
     // A speed from messages under a millisecond apart is not a measurement
     // (map replay joins two references by three messages a microsecond apart).
     const bool rate = dt >= kMinOdometryDtS && dt <= kOdometryExtrapolationS;
-    odometry_speed_mps_ = rate ? 0.5 * (odometry.left_m + odometry.right_m) / dt : 0;
-    odometry_turn_radps_ = rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0;
-    odometry_stamp_ = odometry.stamp;
+    marks_.push_back({odometry.stamp, X_OB_arrival_, rate ? 0.5 * (odometry.left_m + odometry.right_m) / dt : 0,
+                      rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0});
+    if (marks_.size() > kOdometryMarks) marks_.erase(marks_.begin());
   }
-  if (held_primary_) {
+  if (held_primary_ || deferred_) {
     held_odometry_.push_back(odometry);
+    if (deferred_ && !marks_.empty() && marks_.back().stamp >= deferred_->end) FlushDeferred();
     return;
   }
   AddOdometryNow(odometry);
 }
 
-EkfSlam::ArrivedScan EkfSlam::Arrive(const LaserScan& scan) const {
-  const double dt = odometry_stamp_ ? (scan.stamp - *odometry_stamp_).seconds() : 0;
-  const bool fresh = std::abs(dt) <= kOdometryExtrapolationS;
-  return {scan, OdometryPoseAt(scan.stamp), fresh ? odometry_speed_mps_ : 0, fresh ? odometry_turn_radps_ : 0};
-}
-
-ScanMotion EkfSlam::MotionOf(const ArrivedScan& a) const {
-  // X_OB_ and the arrival pose are the same sums while nothing is held: below
-  // a nanometre their difference is rounding, and the scan is where it came.
-  Pose2 X_BB0 = X_OB_.Between(a.X_OB);
-  if (std::max({std::abs(X_BB0.x), std::abs(X_BB0.y), std::abs(X_BB0.theta)}) < 1e-9) X_BB0 = Pose2::Identity();
-  return {X_BB0, a.speed_mps, a.turn_radps};
+const EkfSlam::OdometryMark* EkfSlam::MarkAfter(Time t) const {
+  const auto it = std::lower_bound(marks_.begin(), marks_.end(), t,
+                                   [](const OdometryMark& m, Time u) { return m.stamp < u; });
+  return it == marks_.end() ? nullptr : &*it;
 }
 
 Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
-  const double dt = odometry_stamp_ ? (stamp - *odometry_stamp_).seconds() : 0;
-  if (!(std::abs(dt) <= kOdometryExtrapolationS)) return X_OB_arrival_;  // its speed is stale
-  return X_OB_arrival_ * Arc(odometry_speed_mps_ * dt, odometry_turn_radps_ * dt);
+  if (marks_.empty()) return X_OB_arrival_;
+  // The first mark after the stamp; the one before it, if it has the stamp,
+  // is the pose (a log whose stamps are printed too coarsely has many).
+  const auto after = std::upper_bound(marks_.begin(), marks_.end(), stamp,
+                                      [](Time u, const OdometryMark& m) { return u < m.stamp; });
+  if (after != marks_.begin() && std::prev(after)->stamp == stamp) return std::prev(after)->X_OB;
+  if (after == marks_.end()) {  // after the newest: moved on at its speed, unless that is stale
+    const OdometryMark& n = marks_.back();
+    const double dt = (stamp - n.stamp).seconds();
+    if (!(dt <= kOdometryExtrapolationS)) return X_OB_arrival_;
+    return X_OB_arrival_ * Arc(n.speed_mps * dt, n.turn_radps * dt);
+  }
+  // Inside a message's step: moved back from its end at its speed.
+  const double dt = (after->stamp - stamp).seconds();
+  if (!(dt <= kOdometryExtrapolationS)) return after->X_OB;
+  return after->X_OB * Arc(-after->speed_mps * dt, -after->turn_radps * dt);
+}
+
+ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
+  // The speed over the sweep: of the message whose step holds its middle,
+  // else of the newest (0 when stale).
+  const Time mid = scan.stamp + Duration::FromSeconds(0.5 * scan.BeamTime(scan.ranges.size() - 1));
+  const OdometryMark* m = MarkAfter(mid);
+  if (!m && !marks_.empty() && (mid - marks_.back().stamp).seconds() <= kOdometryExtrapolationS) m = &marks_.back();
+  // X_OB_ and the odometry pose at the stamp are the same sums while nothing
+  // is held: below a nanometre their difference is rounding, and the scan is
+  // where it came.
+  Pose2 X_BB0 = X_OB_.Between(X_OB);
+  if (std::max({std::abs(X_BB0.x), std::abs(X_BB0.y), std::abs(X_BB0.theta)}) < 1e-9) X_BB0 = Pose2::Identity();
+  return {X_BB0, m ? m->speed_mps : 0, m ? m->turn_radps : 0};
 }
 
 void EkfSlam::AddOdometryNow(const Odometry& odometry) {
@@ -991,7 +1011,9 @@ void EkfSlam::Decide(int mode) {
 
 void EkfSlam::EndOfInput() {
   if (mode_ == 0 && !undecided_.empty()) Decide(1);
+  if (deferred_) FlushDeferred();
   if (held_primary_) ReleaseHeld(nullptr);
+  if (deferred_) FlushDeferred();
   if (last_secondary_) {
     ++stats_.scans_ignored;
     last_secondary_.reset();
@@ -999,89 +1021,126 @@ void EkfSlam::EndOfInput() {
 }
 
 void EkfSlam::AddScanDecided(std::string_view id, const LaserScan& scan) {
+  if (deferred_) FlushDeferred();  // no odometry after it came: it is processed with what there is
   if (mode_ == 1) {
     if (id != seen_lasers_.front()) {
       ++stats_.scans_ignored;
       return;
     }
-    ProcessAlone(Arrive(scan));
+    Submit(scan, nullptr);
     return;
   }
-  ArrivedScan arrived = Arrive(scan);
   const bool primary = id == options_.lasers.front();
   if (primary) {
     const double gap = primary_stamp_ ? (scan.stamp - *primary_stamp_).seconds() : 0;
     primary_period_s_ = gap > 0 && gap < 1 ? gap : primary_period_s_;
     primary_stamp_ = scan.stamp;
   }
-  const auto near = [&, window = PairWindow()](const ArrivedScan& a) {
-    return std::abs((scan.stamp - a.scan.stamp).seconds()) <= window;
+  const auto near = [&, window = PairWindow()](const LaserScan& a) {
+    return std::abs((scan.stamp - a.stamp).seconds()) <= window;
   };
   if (primary) {
     if (held_primary_) ReleaseHeld(nullptr);
+    if (deferred_) FlushDeferred();
     if (last_secondary_ && near(*last_secondary_)) {
-      ProcessPair(arrived, *last_secondary_);
+      const LaserScan secondary = std::move(*last_secondary_);
       last_secondary_.reset();
+      Submit(scan, &secondary);
       return;
     }
     if (last_secondary_) {
       ++stats_.scans_ignored;
       last_secondary_.reset();
     }
-    held_primary_ = std::move(arrived);
+    held_primary_ = scan;
     return;
   }
   // The other laser: the held primary's partner, or kept for the next primary.
   if (held_primary_) {
     if (near(*held_primary_)) {
-      ReleaseHeld(&arrived);
+      ReleaseHeld(&scan);
       return;
     }
     ReleaseHeld(nullptr);
+    if (deferred_) FlushDeferred();
   }
   if (last_secondary_) ++stats_.scans_ignored;
-  last_secondary_ = std::move(arrived);
+  last_secondary_ = scan;
 }
 
 double EkfSlam::PairWindow() const {
   return std::max(options_.pair_max_dt_s, std::min(0.5 * primary_period_s_, kMaxPairWindowS));
 }
 
-void EkfSlam::ProcessAlone(const ArrivedScan& scan) {
-  auto p = PrepareScan(scan.scan, options_.prep, MotionOf(scan));
+void EkfSlam::Submit(const LaserScan& primary, const LaserScan* secondary) {
+  Deferred d{primary, secondary ? std::optional<LaserScan>(*secondary) : std::nullopt, primary.stamp};
+  for (const LaserScan* s : {&primary, secondary}) {
+    if (s && !s->ranges.empty()) d.end = std::max(d.end, s->stamp + Duration::FromSeconds(s->BeamTime(s->ranges.size() - 1)));
+  }
+  // Taken after the newest odometry: wait for the next message, so that the
+  // scan's pose and sweep are read inside the odometry's steps, not moved on
+  // past the newest. Not for a millisecond (no speed is read from such a
+  // step), nor for more than kOdometryExtrapolationS (such a message would
+  // not be used).
+  const double ahead = marks_.empty() ? 0 : (d.end - marks_.back().stamp).seconds();
+  if (ahead >= kMinOdometryDtS && ahead <= kOdometryExtrapolationS) {
+    deferred_ = std::move(d);
+    return;
+  }
+  Process(d);
+}
+
+void EkfSlam::FlushDeferred() {
+  const Deferred d = std::move(*deferred_);
+  deferred_.reset();
+  Process(d);
+  if (held_primary_) return;  // its odometry is held with it
+  std::vector<Odometry> odometry;
+  odometry.swap(held_odometry_);
+  for (const Odometry& o : odometry) AddOdometryNow(o);
+}
+
+void EkfSlam::Process(const Deferred& d) {
+  if (d.secondary) {
+    ProcessPair(d.primary, *d.secondary);
+  } else {
+    ProcessAlone(d.primary);
+  }
+}
+
+void EkfSlam::ProcessAlone(const LaserScan& scan) {
+  auto p = PrepareScan(scan, options_.prep, MotionOf(scan, OdometryPoseAt(scan.stamp)));
   if (!p.ok()) {
     ++stats_.scans_ignored;
     return;
   }
-  ProcessScan(scan.scan.stamp, *p);
+  ProcessScan(scan.stamp, *p);
 }
 
-void EkfSlam::ProcessPair(const ArrivedScan& primary, const ArrivedScan& secondary) {
+void EkfSlam::ProcessPair(const LaserScan& primary, const LaserScan& secondary) {
   // Both in the filter's base frame: the primary where it was taken, the
   // secondary moved on by the odometry between the two scans,
   // X_BpBs = X_OBp^-1 X_OBs.
-  const ScanMotion mp = MotionOf(primary);
-  const ScanMotion ms{mp.X_BB0 * primary.X_OB.Between(secondary.X_OB), secondary.speed_mps,
-                      secondary.turn_radps};
-  auto c = CombineScans({&primary.scan, &secondary.scan}, options_.prep, 0, {mp, ms});
+  const Pose2 X_OBp = OdometryPoseAt(primary.stamp), X_OBs = OdometryPoseAt(secondary.stamp);
+  const ScanMotion mp = MotionOf(primary, X_OBp);
+  ScanMotion ms = MotionOf(secondary, X_OBs);
+  ms.X_BB0 = mp.X_BB0 * X_OBp.Between(X_OBs);
+  auto c = CombineScans({&primary, &secondary}, options_.prep, 0, {mp, ms});
   if (!c.ok()) {  // one of them is broken (no beams, bad geometry): the primary alone, if it is good
     ++stats_.scans_ignored;
     ++stats_.scans_alone;
     ProcessAlone(primary);
     return;
   }
-  ProcessScan(primary.scan.stamp, *c);
+  ProcessScan(primary.stamp, *c);
 }
 
-void EkfSlam::ReleaseHeld(ArrivedScan* partner) {
-  const ArrivedScan primary = std::move(*held_primary_);
+void EkfSlam::ReleaseHeld(const LaserScan* partner) {
+  const LaserScan primary = std::move(*held_primary_);
   held_primary_.reset();
-  if (partner) {
-    ProcessPair(primary, *partner);
-  } else {
-    ++stats_.scans_alone;
-    ProcessAlone(primary);
-  }
+  if (!partner) ++stats_.scans_alone;
+  Submit(primary, partner);
+  if (deferred_) return;  // the odometry stays held with it
   std::vector<Odometry> odometry;
   odometry.swap(held_odometry_);
   for (const Odometry& o : odometry) AddOdometryNow(o);

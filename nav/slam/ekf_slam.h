@@ -521,28 +521,39 @@ class EkfSlam : public SensorSink {
   double travel_since_update_ = 0;   // m
   double turn_since_update_ = 0;     // rad
   // Pairing of front/rear scans (see "Two lasers" above).
-  struct ArrivedScan {
-    LaserScan scan;
-    Pose2 X_OB;              // odometry pose at its stamp (OdometryPoseAt when it arrived)
-    double speed_mps = 0;    // m/s, the newest odometry's speed then (0 if stale): its sweep's motion
+  struct OdometryMark {
+    Time stamp;              // of a usable odometry message
+    Pose2 X_OB;              // X_OB_arrival_ after it
+    double speed_mps = 0;    // m/s over its step (0: unknown, the step too short or too long)
     double turn_radps = 0;   // rad/s, likewise
   };
-  ArrivedScan Arrive(const LaserScan& scan) const;
-  // Where `a` was taken in the filter's base frame (X_OB_), and its sweep.
-  ScanMotion MotionOf(const ArrivedScan& a) const;
+  std::vector<OdometryMark> marks_;  // the newest kOdometryMarks, in arrival order
+  static constexpr size_t kOdometryMarks = 32;
+  const OdometryMark* MarkAfter(Time t) const;  // the first mark at or after t, nullptr when none
   Pose2 X_OB_arrival_;  // odometry integrated in arrival order (ahead of X_OB_ while a scan is held)
-  std::optional<Time> odometry_stamp_;  // of the newest usable odometry message
-  double odometry_speed_mps_ = 0, odometry_turn_radps_ = 0;  // m/s, rad/s of its step
   static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved
   static constexpr double kMinOdometryDtS = 1e-3;         // s; messages closer together give no speed
-  Pose2 OdometryPoseAt(Time stamp) const;  // X_OB_arrival_ moved on to `stamp` (see above)
+  // The odometry pose at `stamp` (see above): inside the step of the first
+  // mark at or after it, moved back from that mark at its speed; after the
+  // newest, moved on at its speed.
+  Pose2 OdometryPoseAt(Time stamp) const;
+  // Where `scan` (odometry pose X_OB at its stamp) was taken in the filter's
+  // base frame (X_OB_), and its sweep's speed.
+  ScanMotion MotionOf(const LaserScan& scan, const Pose2& X_OB) const;
   std::optional<Time> primary_stamp_;          // of the newest primary scan
   double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
   static constexpr double kMaxPairWindowS = 0.1;  // s, the window half the period may widen to
   double PairWindow() const;                   // s (see above)
-  std::optional<ArrivedScan> held_primary_;    // waiting for the other laser's next scan
-  std::optional<ArrivedScan> last_secondary_;  // the other laser's newest scan, not yet combined
-  std::vector<Odometry> held_odometry_;        // arrived while held_primary_ waits; applied after it
+  std::optional<LaserScan> held_primary_;      // waiting for the other laser's next scan
+  std::optional<LaserScan> last_secondary_;    // the other laser's newest scan, not yet combined
+  // A scan (or pair) taken after the newest odometry message, waiting for the next one.
+  struct Deferred {
+    LaserScan primary;
+    std::optional<LaserScan> secondary;
+    Time end;  // its last beam
+  };
+  std::optional<Deferred> deferred_;
+  std::vector<Odometry> held_odometry_;        // arrived while held_primary_ or deferred_ waits; applied after it
   std::vector<std::string> seen_lasers_;
   int mode_ = 0;  // 0 undecided, 1 single laser, 2 combined
   int scans_before_mode_ = 0;
@@ -560,10 +571,15 @@ class EkfSlam : public SensorSink {
   void AddScanDecided(std::string_view sensor_id, const LaserScan& scan);
   void AddOdometryDecided(const Odometry& odometry);  // arrival pose; held or applied
   void AddOdometryNow(const Odometry& odometry);
-  void ProcessAlone(const ArrivedScan& scan);       // one laser's scan, prepared and processed
-  void ProcessPair(const ArrivedScan& primary, const ArrivedScan& secondary);  // combined in the filter's base frame
-  // held_primary_ processed with `partner` (nullptr: alone), then the odometry held with it.
-  void ReleaseHeld(ArrivedScan* partner);
+  // A scan (or pair) processed now, or deferred_ while the odometry has not
+  // reached its last beam (up to kOdometryExtrapolationS).
+  void Submit(const LaserScan& primary, const LaserScan* secondary);
+  void FlushDeferred();  // deferred_ processed, then the odometry held with it
+  void Process(const Deferred& d);
+  void ProcessAlone(const LaserScan& scan);  // one laser's scan, prepared and processed
+  void ProcessPair(const LaserScan& primary, const LaserScan& secondary);  // combined in the filter's base frame
+  // held_primary_ submitted with `partner` (nullptr: alone), then the odometry held with it.
+  void ReleaseHeld(const LaserScan* partner);
 };
 
 }  // namespace omnimerge::nav

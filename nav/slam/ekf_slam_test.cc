@@ -42,13 +42,22 @@ enum class Rear {
   kLeadsFrontMisstamped,  // ... late and stamped like the front: no clock tells it apart
 };
 
+// Whether the lasers sweep (URG-04LX: 682 beams in 66.5 ms) and say so.
+enum class Sweep {
+  kNone,    // every beam at the stamp
+  kTold,    // each scan taken over the first 66.5 ms of the step after it, time_increment set
+  kUntold,  // ... the same beams, time_increment 0
+};
+
 // Drives a rectangle loop around the central block `laps` times; scans at
 // every 5 cm / small turn step, odometry noise drawn from the filter's own
 // wheel model (left/right distance and wheel separation). `after_step(k)`,
 // when given, runs after step k's scans. With the rear laser leading, each
-// step is driven as two halves with an odometry message each.
+// step is driven as two halves with an odometry message each. A sweeping
+// scan (front and rear together only) is fed before the odometry of the step
+// it is taken in, as a laser sends it 67 ms into the step.
 Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, Rear rear,
-              const std::function<void(int)>& after_step = nullptr) {
+              const std::function<void(int)>& after_step = nullptr, Sweep sweep = Sweep::kNone) {
   std::mt19937 rng(seed);
   const WheelNoise& wn = slam.options().odometry;
   std::normal_distribution<double> N(0, 1);
@@ -76,9 +85,14 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, R
     o.X_OB = odo;
     return o;
   };
-  const auto cast = [&](const testing::LaserModel& laser) {
-    LaserScan s = testing::CastScan(room, truth, laser, rng);
+  // The step after the current one (a sweeping scan is taken during it).
+  std::pair<double, double> next{0, 0};
+  const auto cast = [&](testing::LaserModel laser) {
+    laser.time_increment = sweep == Sweep::kNone ? 0 : 0.1 / 1024;
+    const ScanMotion motion{Pose2::Identity(), next.first / 0.1, next.second / 0.1};
+    LaserScan s = testing::CastScan(room, truth, laser, rng, motion);
     s.stamp = Time::FromNanoseconds(t_ns);
+    if (sweep == Sweep::kUntold) s.time_increment = 0;
     return s;
   };
   auto step = [&](double ds, double dth) {
@@ -99,12 +113,17 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, R
     if (after_step) after_step(static_cast<int>(d.truth.size()) - 1);
   };
   const double legs[2] = {4.4, 3.4};
+  std::vector<std::pair<double, double>> steps;  // (ds m, dth rad) of each 100 ms step
   for (int lap = 0; lap < laps; ++lap) {
     for (int leg = 0; leg < 4; ++leg) {
       const double len = legs[leg % 2];
-      for (double s = 0; s < len - 1e-9; s += 0.05) step(0.05, 0);
-      for (int k = 0; k < 18; ++k) step(0, std::numbers::pi / 2 / 18);
+      for (double s = 0; s < len - 1e-9; s += 0.05) steps.push_back({0.05, 0});
+      for (int k = 0; k < 18; ++k) steps.push_back({0, std::numbers::pi / 2 / 18});
     }
+  }
+  for (size_t k = 0; k < steps.size(); ++k) {
+    next = sweep != Sweep::kNone && k + 1 < steps.size() ? steps[k + 1] : std::pair<double, double>{0, 0};
+    step(steps[k].first, steps[k].second);
   }
   d.odom_only_final_error = TranslationDistance(odo, truth);
   return d;
@@ -192,6 +211,32 @@ void CheckLoop(bool combined) {
   EXPECT_TRUE(P.allFinite());
   EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_GT(P.diagonal().minCoeff(), 0);
+}
+
+// Sweeping lasers: each scan is taken over the first 66.5 ms of the step
+// after its stamp (2.5 degrees of a turn step: 17 cm at 4 m on the last beam)
+// and fed before that step's odometry, as a URG-04LX sends it. The filter
+// waits for the odometry that covers the sweep and puts each beam where the
+// laser was at the stamp. The control is the same beams with time_increment 0.
+TEST(EkfSlam, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
+  std::map<Sweep, double> mean_error;  // m, mean over scans, summed over seeds
+  for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
+    for (const uint32_t seed : {42u, 43u, 44u, 45u}) {
+      auto slam = EkfSlam::Create(TestOptions(true));
+      ASSERT_TRUE(slam.ok());
+      const Drive d = RunLoop(*slam, LoopRoom(), 2, seed, Rear::kWithFront, nullptr, sweep);
+      slam->EndOfInput();
+      ASSERT_EQ(slam->nodes().size(), d.truth.size());
+      double sum = 0;
+      for (size_t k = 0; k < d.truth.size(); ++k) {
+        sum += TranslationDistance(slam->nodes()[k].X_MB, d.start.Between(d.truth[k]));
+      }
+      mean_error[sweep] += sum / d.truth.size();
+    }
+  }
+  // Measured (four seeds, summed): no sweep 0.075 m, told 0.069 m, untold 0.285 m.
+  EXPECT_LT(mean_error[Sweep::kTold], 1.3 * mean_error[Sweep::kNone]);
+  EXPECT_GT(mean_error[Sweep::kUntold], 2 * mean_error[Sweep::kTold]);
 }
 
 // Two lasers on their own clocks: the rear scans 50 ms before the front, while
