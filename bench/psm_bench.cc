@@ -2,7 +2,9 @@
 // rooms, true offsets up to 0.5 m and 20 degrees, identity initial guess), the
 // same pairs as `omnimerge bench psm --json` (the figure recorded in
 // docs/BENCHMARKS.md); this one is for profiling the parts: one whole match,
-// and one projection of the current scan into the reference's polar grid.
+// one projection of the current scan into the reference's polar grid, and the
+// preparation of one URG-04LX scan as it came (Arg 0) or with a sweep's
+// motion put right (Arg 1: 0.5 m/s, 1 rad/s).
 // Arg = 0 for the front URG-04LX alone (682 beams), 1 for front + rear
 // combined (1364 bins).
 #include <benchmark/benchmark.h>
@@ -50,6 +52,18 @@ void BM_ProjectScan(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ProjectScan)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+void BM_PrepareScan(benchmark::State& state) {
+  std::mt19937 rng(1);
+  const testing::PolygonRoom room = testing::RandomRoom(rng);
+  testing::LaserModel laser = testing::UrgFront();
+  laser.time_increment = 0.1 / 1024;
+  const ScanMotion motion{Pose2::Identity(), 0.5, 1.0};
+  const LaserScan scan = testing::CastScan(room, {0.1, -0.2, 0.4}, laser, rng, motion);
+  const ScanMotion used = state.range(0) != 0 ? motion : ScanMotion{};
+  for (auto _ : state) benchmark::DoNotOptimize(PrepareScan(scan, {}, used));
+}
+BENCHMARK(BM_PrepareScan)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace omnimerge::nav

@@ -304,21 +304,33 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
   const double sweep = scan.BeamTime(scan.ranges.size() - 1);
   const ScanMotion relative{Pose2::Identity(), motion.speed_mps, motion.turn_radps};
   if (!(sweep > 0) || !Moves(relative.X_BBt(sweep))) return s;
-  // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p.
-  const Pose2 X_LB = scan.X_BL.Inverse();
+  // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p, with
+  // X_B0Bt = (R(w t), v t (cos(w t / 2), sin(w t / 2))): rotation R(w t),
+  // translation R_L^T (p_t + R(w t) t_L - t_L). The angles step by a fixed
+  // w dt per beam, so their cosines and sines are stepped by rotation.
   const int m = s.size();
   std::vector<float> xs(m), ys(m), us(m);
-  const double inv_inc = 1.0 / s.angle_increment;
+  const double dt = scan.time_increment, v = motion.speed_mps;
+  const double cl = std::cos(scan.X_BL.theta), sl = std::sin(scan.X_BL.theta);
+  const double tx = scan.X_BL.x, ty = scan.X_BL.y;
+  const double cd = std::cos(motion.turn_radps * dt), sd = std::sin(motion.turn_radps * dt);
+  const double chd = std::cos(0.5 * motion.turn_radps * dt), shd = std::sin(0.5 * motion.turn_radps * dt);
+  double c = 1, sn = 0, ch = 1, sh = 0;  // of w t_i and w t_i / 2
+  const float inv_inc = static_cast<float>(1.0 / s.angle_increment), a0 = static_cast<float>(s.angle_min);
   for (int i = 0; i < m; ++i) {
-    const Pose2 X_LLt = X_LB * relative.X_BBt(scan.BeamTime(i)) * scan.X_BL;
+    const double d = v * dt * i;
+    const double bx = d * ch + c * tx - sn * ty - tx, by = d * sh + sn * tx + c * ty - ty;  // in B0
+    const double ox = cl * bx + sl * by, oy = -sl * bx + cl * by;                          // in L
     const double lx = s.range[i] * s.cos_b[i], ly = s.range[i] * s.sin_b[i];
-    const double c = std::cos(X_LLt.theta), sn = std::sin(X_LLt.theta);
-    const double x = X_LLt.x + c * lx - sn * ly, y = X_LLt.y + sn * lx + c * ly;
+    const double x = ox + c * lx - sn * ly, y = oy + sn * lx + c * ly;
     xs[i] = static_cast<float>(x);
     ys[i] = static_cast<float>(y);
-    double u = (std::atan2(y, x) - s.angle_min) * inv_inc;
-    if (s.full_circle) u -= m * std::floor(u / m);
-    us[i] = static_cast<float>(u);
+    float u = (FastAtan2(ys[i], xs[i]) - a0) * inv_inc;
+    if (s.full_circle) u -= static_cast<float>(m) * std::floor(u / static_cast<float>(m));
+    us[i] = u;
+    const double c2 = c * cd - sn * sd, s2 = sn * cd + c * sd;
+    const double ch2 = ch * chd - sh * shd, sh2 = sh * chd + ch * shd;
+    c = c2, sn = s2, ch = ch2, sh = sh2;
   }
   PolarScan out = s;
   SamplePoints(s, xs, ys, us, s, &out.range, nullptr);

@@ -162,11 +162,16 @@
 // the robot moves. The pair is combined in the first laser's (`lasers[0]`,
 // the primary) base frame at its stamp: the other scan's mounting is moved by
 // the odometry between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL. Each
-// scan's X_OB is the odometry integrated from the wheel distances in arrival
-// order, moved on from the newest odometry message to the scan's stamp at
-// that message's speed (within `kOdometryExtrapolationS` of it: a simulator or a
-// robot sends odometry at 10 Hz, so a laser scanning between two messages
-// has none of its own; a CARMEN log's laser lines carry theirs). The pairing
+// scan's X_OB is read from the odometry integrated from the wheel distances
+// in arrival order (the newest `kOdometryMarks` messages kept): inside a
+// message's step, moved back from the step's end at the step's speed; after
+// the newest message, moved on at its speed (within `kOdometryExtrapolationS`
+// of it: a simulator or a robot sends odometry at 10 Hz, so a laser scanning
+// between two messages has none of its own; a CARMEN log's laser lines carry
+// theirs). A scan (or pair) whose last beam is after the newest message
+// waits for the next one (from 1 ms to kOdometryExtrapolationS ahead; a scan
+// arriving meanwhile releases it), its odometry held, so that it is read
+// inside the step it was taken in. The pairing
 // window is `pair_max_dt_s`, or half the primary laser's scan period where
 // that is longer (slower lasers: a SICK at 5 Hz, the other laser scanning in
 // between, is 0.1 s from both of its neighbours), at most `kMaxPairWindowS`.
@@ -182,10 +187,11 @@
 // (nav/scan/polar_scan.h): X_BB0 = X_OB_^-1 X_OB(stamp), where it was taken
 // in the filter's base frame (the identity where the scan is stamped at the
 // filter's last odometry message: the simulator, a CARMEN log's laser lines;
-// not two URG-04LX on their own clocks), and the newest odometry message's
-// speed and turn rate, with which a sweeping laser's beams (time_increment >
-// 0) are put where the laser was at the stamp (docs/slam.md, "A laser that
-// sweeps"). The rear scan of a pair is X_BB0p X_BpBs.
+// not two URG-04LX on their own clocks), and the speed and turn rate of the
+// odometry step that holds the sweep's middle, with which a sweeping laser's
+// beams (time_increment > 0) are put where the laser was at the stamp
+// (docs/slam.md, "A laser that sweeps"). The rear scan of a pair is X_BB0p
+// X_BpBs.
 #pragma once
 
 #include <Eigen/Core>
