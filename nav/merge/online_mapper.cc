@@ -409,6 +409,9 @@ Result<std::unique_ptr<OnlineMapper>> OnlineMapper::Create(const RobotDescriptio
   eo.reference_spacing_m = options.reference_spacing_m;
   eo.psm = options.psm;
   eo.loop_gate_chi2 = options.loop_gate_chi2;
+  // A reference scan is paired with the raw scans and the image that come
+  // with it (SyncLandmarks after each scan): processed as it arrives.
+  eo.wait_for_odometry = false;
   OM_ASSIGN_OR_RETURN(EkfSlam ekf, EkfSlam::Create(eo));
   auto impl = std::make_unique<Impl>(std::move(ekf));
   impl->o = options;

@@ -355,7 +355,8 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
   // The speed over the sweep: of the message whose step holds its middle,
   // else of the newest (0 when stale).
-  const Time mid = scan.stamp + Duration::FromSeconds(0.5 * scan.BeamTime(scan.ranges.size() - 1));
+  const Time mid = scan.ranges.empty() ? scan.stamp
+                                       : scan.stamp + Duration::FromSeconds(0.5 * scan.BeamTime(scan.ranges.size() - 1));
   const OdometryMark* m = MarkAfter(mid);
   if (!m && !marks_.empty() && (mid - marks_.back().stamp).seconds() <= kOdometryExtrapolationS) m = &marks_.back();
   // X_OB_ and the odometry pose at the stamp are the same sums while nothing
@@ -1083,7 +1084,7 @@ void EkfSlam::Submit(const LaserScan& primary, const LaserScan* secondary) {
   // step), nor for more than kOdometryExtrapolationS (such a message would
   // not be used).
   const double ahead = marks_.empty() ? 0 : (d.end - marks_.back().stamp).seconds();
-  if (ahead >= kMinOdometryDtS && ahead <= kOdometryExtrapolationS) {
+  if (options_.wait_for_odometry && ahead >= kMinOdometryDtS && ahead <= kOdometryExtrapolationS) {
     deferred_ = std::move(d);
     return;
   }
@@ -1094,7 +1095,10 @@ void EkfSlam::FlushDeferred() {
   const Deferred d = std::move(*deferred_);
   deferred_.reset();
   Process(d);
-  if (held_primary_) return;  // its odometry is held with it
+  if (!held_primary_) ApplyHeldOdometry();  // else it stays held with that scan
+}
+
+void EkfSlam::ApplyHeldOdometry() {
   std::vector<Odometry> odometry;
   odometry.swap(held_odometry_);
   for (const Odometry& o : odometry) AddOdometryNow(o);
@@ -1140,10 +1144,7 @@ void EkfSlam::ReleaseHeld(const LaserScan* partner) {
   held_primary_.reset();
   if (!partner) ++stats_.scans_alone;
   Submit(primary, partner);
-  if (deferred_) return;  // the odometry stays held with it
-  std::vector<Odometry> odometry;
-  odometry.swap(held_odometry_);
-  for (const Odometry& o : odometry) AddOdometryNow(o);
+  if (!deferred_) ApplyHeldOdometry();  // else it stays held with the deferred scan
 }
 
 }  // namespace omnimerge::nav

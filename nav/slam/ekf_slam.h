@@ -230,6 +230,8 @@ struct WheelNoise {
 struct EkfSlamOptions {
   std::vector<std::string> lasers = {"laser_front", "laser_rear"};  // used sensors; two = combined
   double pair_max_dt_s = 0.06;         // s, pairing window at least (see "Two lasers" above)
+  bool wait_for_odometry = true;       // a scan after the newest odometry waits for the next message
+                                       // (see "Two lasers"); false: processed as it arrives
   WheelNoise odometry;
   ScanPrepOptions prep;
   PsmOptions psm;
@@ -276,6 +278,7 @@ struct EkfSlamOptions {
   void Fields(V& v) {
     v("lasers", lasers, "sensor ids");
     v("pair_max_dt", pair_max_dt_s, "s");
+    v("wait_for_odometry", wait_for_odometry, "bool");
     v("odometry", odometry, "wheel error model");
     v("prep", prep, "scan preprocessing");
     v("psm", psm, "polar scan matching");
@@ -581,6 +584,7 @@ class EkfSlam : public SensorSink {
   // reached its last beam (up to kOdometryExtrapolationS).
   void Submit(const LaserScan& primary, const LaserScan* secondary);
   void FlushDeferred();  // deferred_ processed, then the odometry held with it
+  void ApplyHeldOdometry();
   void Process(const Deferred& d);
   void ProcessAlone(const LaserScan& scan);  // one laser's scan, prepared and processed
   void ProcessPair(const LaserScan& primary, const LaserScan& secondary);  // combined in the filter's base frame
