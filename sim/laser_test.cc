@@ -228,6 +228,23 @@ TEST(Urg04lx, ASweepingScanCastsEachBeamWhereTheBaseIsAtItsTime) {
     EXPECT_GT(off_at_stamp, checked / 5);
   }
   EXPECT_GE(scans, 14);
+  // A kidnap: the sweep's poses start again at the new pose, and a scan taken
+  // at once casts every beam from there (none is interpolated from before).
+  SimState kidnapped = robot.state();
+  kidnapped.base.X_WB = {3.0, 0.5, 2.0};
+  robot.SetState(kidnapped);
+  ASSERT_EQ(robot.state().recent_X_WB, std::vector<Pose2>{kidnapped.base.X_WB});
+  const LaserScan at_once = robot.SimulateScan(0);
+  const Pose2 X_WL = kidnapped.base.X_WB * X_BL;
+  int checked = 0;
+  for (size_t k = 0; k < at_once.ranges.size(); ++k) {
+    if (!std::isfinite(at_once.ranges[k])) continue;
+    double c = 0;
+    const double a = X_WL.theta + at_once.BeamAngle(k);
+    EXPECT_NEAR(at_once.ranges[k], AnalyticDistance(X_WL.x, X_WL.y, std::cos(a), std::sin(a), &c), 1e-4) << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 300);
 }
 
 }  // namespace

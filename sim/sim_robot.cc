@@ -144,6 +144,10 @@ Time SimulatedRobot::Now() const {
 void SimulatedRobot::SetState(const SimState& state) {
   OM_CHECK(state.laser_rng.size() == model_->lasers().size());
   state_ = state;
+  // A kidnap (the base elsewhere than the sweep's newest pose): the sweep's
+  // poses start again there, as after construction.
+  std::vector<Pose2>& r = state_.recent_X_WB;
+  if (model_->sweep_steps() > 0 && (r.empty() || !(r.back() == state_.base.X_WB))) r = {state_.base.X_WB};
   dynamics_->Reset(state_.base);
 }
 
@@ -212,7 +216,7 @@ LaserScan SimulatedRobot::SimulateScan(int index) {
     scan.stamp = Now() - Duration::FromNanoseconds(sweep * model_->step().nanoseconds());
     scan.time_increment = static_cast<float>(o.time_increment());
     const std::vector<Pose2>& r = state_.recent_X_WB;
-    const double first = static_cast<double>(r.size() - 1 - sweep);  // steps into r of the stamp
+    const double first = static_cast<double>(static_cast<int64_t>(r.size()) - 1 - sweep);  // steps into r of the stamp
     beam_X_WB_.resize(o.beams());
     for (int k = 0; k < o.beams(); ++k) {
       const double u = std::clamp(first + scan.BeamTime(k) * model_->options().physics_rate_hz, 0.0,
