@@ -11,6 +11,7 @@ namespace omnimerge::nav {
 namespace {
 
 constexpr int kMaxBeams = 100000;
+constexpr double kMaxSweepS = 1.0;  // s, first beam to last: no scanning laser turns slower
 
 void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std::vector<float>& ys,
                   const std::vector<float>& us, const PolarScan& dst, std::vector<float>* out_range,
@@ -77,6 +78,10 @@ Result<PolarScan> PrepareRaw(const LaserScan& scan, const ScanPrepOptions& o) {
   if (!scan.X_BL.IsFinite()) return InvalidArgument("scan mounting pose X_BL is not finite");
   if (!std::isfinite(scan.time_increment) || scan.time_increment < 0) {
     return InvalidArgument("scan time_increment must be finite and >= 0");
+  }
+  if (scan.BeamTime(scan.ranges.size() - 1) > kMaxSweepS) {
+    return InvalidArgument("scan sweeps for " + std::to_string(scan.BeamTime(scan.ranges.size() - 1)) +
+                           " s (time_increment x beams; at most " + std::to_string(kMaxSweepS) + " s)");
   }
   PolarScan s;
   s.X_BS = scan.X_BL;

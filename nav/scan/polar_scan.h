@@ -87,7 +87,8 @@ struct ScanMotion {
 // found again after. A scan that did not sweep, or a base that stood still,
 // is used as it came.
 // Errors: no beams, a non-positive or non-finite increment, a negative or
-// non-finite time_increment, more than 100000 beams, a non-finite motion.
+// non-finite time_increment or a sweep over 1 s, more than 100000 beams, a
+// non-finite motion.
 Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options = {},
                               const ScanMotion& motion = {});
 

@@ -166,6 +166,10 @@ TEST(CombineScans, SweepingLasersCombineWhereTheBaseWasAtEachStamp) {
   LaserScan bad_dt = sf;
   bad_dt.time_increment = -1e-4f;
   EXPECT_FALSE(PrepareScan(bad_dt).ok());
+  bad_dt.time_increment = 0.01f;  // 6.8 s a sweep
+  const auto slow = PrepareScan(bad_dt);
+  ASSERT_FALSE(slow.ok());
+  EXPECT_NE(slow.status().message().find("sweeps for 6.81"), std::string::npos) << slow.status().message();
 }
 
 TEST(SeenThrough, FindsThePointsOfAThingThatMovedAndNothingStatic) {
