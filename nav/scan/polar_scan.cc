@@ -7,6 +7,8 @@
 #include <numbers>
 #include <string>
 
+#include "robot/differential_drive.h"
+
 namespace omnimerge::nav {
 namespace {
 
@@ -307,8 +309,7 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
   if (!motion.Finite()) return InvalidArgument("scan motion is not finite");
   s.X_BS = Moves(motion.X_BB0) ? motion.X_BB0 * scan.X_BL : scan.X_BL;
   const double sweep = scan.BeamTime(scan.ranges.size() - 1);
-  const ScanMotion relative{Pose2::Identity(), motion.speed_mps, motion.turn_radps};
-  if (!(sweep > 0) || !Moves(relative.X_BBt(sweep))) return s;
+  if (!(sweep > 0) || !Moves(MidHeadingStep(motion.speed_mps * sweep, motion.turn_radps * sweep))) return s;
   // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p, with
   // X_B0Bt = (R(w t), v t (cos(w t / 2), sin(w t / 2))): rotation R(w t),
   // translation R_L^T (p_t + R(w t) t_L - t_L). The angles step by a fixed
@@ -348,10 +349,7 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
 
 }  // namespace
 
-Pose2 ScanMotion::X_BBt(double t_s) const {
-  const double ds = speed_mps * t_s, dth = turn_radps * t_s;
-  return X_BB0 * Pose2{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
-}
+Pose2 ScanMotion::X_BBt(double t_s) const { return X_BB0 * MidHeadingStep(speed_mps * t_s, turn_radps * t_s); }
 
 bool ScanMotion::Finite() const { return X_BB0.IsFinite() && std::isfinite(speed_mps) && std::isfinite(turn_radps); }
 

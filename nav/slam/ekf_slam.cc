@@ -1,6 +1,7 @@
 #include "nav/slam/ekf_slam.h"
 
 #include "nav/merge/state_augmentation.h"
+#include "robot/differential_drive.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -15,10 +16,6 @@ bool UsableOdometry(const Odometry& o) {
   return std::isfinite(o.left_m) && std::isfinite(o.right_m) && std::abs(o.left_m) <= 10 &&
          std::abs(o.right_m) <= 10;
 }
-
-// The base's motion along an arc of length ds (m) turning dth (rad): X_PC in
-// the previous base frame.
-Pose2 Arc(double ds, double dth) { return {ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth}; }
 
 // Covariance of the inverse pose: J * C * J^T with J = d inv(p) / d p, (x, y, theta).
 Eigen::Matrix3d InverseJacobian(const Pose2& p) {
@@ -309,7 +306,7 @@ void EkfSlam::AddOdometry(const Odometry& odometry) {
 void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
   if (UsableOdometry(odometry)) {
     const double b = options_.odometry.wheel_base_m;
-    X_OB_arrival_ = X_OB_arrival_ * Arc(0.5 * (odometry.left_m + odometry.right_m),
+    X_OB_arrival_ = X_OB_arrival_ * MidHeadingStep(0.5 * (odometry.left_m + odometry.right_m),
                                         (odometry.right_m - odometry.left_m) / b);
     const double dt = marks_.empty() ? 0 : (odometry.stamp - marks_.back().stamp).seconds();
     // A speed from messages under a millisecond apart is not a measurement
@@ -344,12 +341,12 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
     const OdometryMark& n = marks_.back();
     const double dt = (stamp - n.stamp).seconds();
     if (!(dt <= kOdometryExtrapolationS)) return X_OB_arrival_;
-    return X_OB_arrival_ * Arc(n.speed_mps * dt, n.turn_radps * dt);
+    return X_OB_arrival_ * MidHeadingStep(n.speed_mps * dt, n.turn_radps * dt);
   }
   // Inside a message's step: moved back from its end at its speed.
   const double dt = (after->stamp - stamp).seconds();
   if (!(dt <= kOdometryExtrapolationS)) return after->X_OB;
-  return after->X_OB * Arc(-after->speed_mps * dt, -after->turn_radps * dt);
+  return after->X_OB * MidHeadingStep(-after->speed_mps * dt, -after->turn_radps * dt);
 }
 
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
@@ -359,12 +356,9 @@ ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
                                        : scan.stamp + Duration::FromSeconds(0.5 * scan.BeamTime(scan.ranges.size() - 1));
   const OdometryMark* m = MarkAfter(mid);
   if (!m && !marks_.empty() && (mid - marks_.back().stamp).seconds() <= kOdometryExtrapolationS) m = &marks_.back();
-  // X_OB_ and the odometry pose at the stamp are the same sums while nothing
-  // is held: below a nanometre their difference is rounding, and the scan is
-  // where it came.
-  Pose2 X_BB0 = X_OB_.Between(X_OB);
-  if (std::max({std::abs(X_BB0.x), std::abs(X_BB0.y), std::abs(X_BB0.theta)}) < 1e-9) X_BB0 = Pose2::Identity();
-  return {X_BB0, m ? m->speed_mps : 0, m ? m->turn_radps : 0};
+  // (X_OB_ and the pose at a stamp on the newest message are the same sums:
+  // their difference is rounding, which PrepareScan takes as no motion.)
+  return {X_OB_.Between(X_OB), m ? m->speed_mps : 0, m ? m->turn_radps : 0};
 }
 
 void EkfSlam::AddOdometryNow(const Odometry& odometry) {
@@ -464,7 +458,7 @@ void EkfSlam::TrackOdometry(double dl, double dr) {
                           w.right_var_per_m * std::abs(dr) + w.floor_var,
                           w.base_var_per_m * std::abs(ds) + w.floor_var);
   // Odometry frame pose and the step covariance since the last node, for the graph.
-  const Pose2 step = Arc(ds, dth);
+  const Pose2 step = MidHeadingStep(ds, dth);
   Eigen::Matrix3d Gl;  // d(step x, y, theta) / d(left, right, base)
   {
     const double c = std::cos(0.5 * dth), s = std::sin(0.5 * dth);
