@@ -154,7 +154,7 @@ Status RunDrive(const DriveArgs& a) {
   if (a.waypoints.empty() == a.script.empty()) {
     return InvalidArgument("drive: give exactly one of --waypoints and --script");
   }
-  if (!(a.seconds > 0)) return InvalidArgument("--seconds must be > 0");
+  if (!(a.seconds > 0 && a.seconds <= 1e6)) return InvalidArgument("--seconds must be in (0, 1e6]");
   OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
   OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world, "--start"));
   const RobotDescription description;

@@ -37,9 +37,20 @@ class Tokens {
     return (r < range_min || r >= range_max) ? LaserScan::kNoReturn : static_cast<float>(r);
   }
   int nonfinite_ranges() const { return nonfinite_ranges_; }
+  // Parses token i as a stamp (s): a finite number the nanosecond clock can
+  // hold (robot/time.h: +-9.2e9 s).
+  Time Stamp(size_t i) {
+    constexpr double kMaxStampS = 9.2e9;  // s, int64 nanoseconds' reach
+    const double v = Num(i);  // 0 when it fails
+    if (!(std::abs(v) < kMaxStampS)) {
+      Fail("field " + std::to_string(i + 1) + " '" + tokens_[i] + "' is not a stamp (|s| < 9.2e9)");
+      return Time();
+    }
+    return Time::FromSeconds(v);
+  }
   int Count(size_t i, int max) {
-    const double v = Num(i);
-    if (ok() && (v < 0 || v > max || v != std::floor(v))) {
+    const double v = Num(i);  // 0 when it fails; checked even after an earlier field failed
+    if (!(v >= 0 && v <= max && v == std::floor(v))) {
       Fail("field " + std::to_string(i + 1) + " is not a count in 0.." + std::to_string(max));
       return 0;
     }
@@ -135,6 +146,10 @@ void ParseParam(Tokens& t, LogParams* params) {
 void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params, bool rear, Parsed* out) {
   const int n = t.Count(1, 100000);
   if (!t.ok()) return;
+  if (n == 0) {
+    t.Fail(t[0] + " holds no ranges");
+    return;
+  }
   if (t.size() != static_cast<size_t>(n) + 11) {
     t.Fail(t[0] + " with " + std::to_string(n) + " ranges needs " + std::to_string(n + 11) +
            " fields, found " + std::to_string(t.size()));
@@ -154,7 +169,7 @@ void ParseFlaser(Tokens& t, const CarmenReadOptions& o, const LogParams& params,
   const Pose2 X_OL{t.Num(k), t.Num(k + 1), NormalizeAngle(t.Num(k + 2))};
   const Pose2 odom{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
   s.X_BL = MountingPose(odom, X_OL, rear, params);
-  s.stamp = Time::FromSeconds(t.Num(k + 6));
+  s.stamp = t.Stamp(k + 6);
   out->odom = {s.stamp, odom};
   out->scan = std::move(s);
 }
@@ -183,6 +198,10 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, const LogParams& param
     t.Fail("angular resolution and maximum range must be positive");
     return;
   }
+  if (n == 0) {
+    t.Fail(t[0] + " holds no ranges");
+    return;
+  }
   s.angle_increment = static_cast<float>(res);
   s.range_min = static_cast<float>(o.range_min_m);
   s.range_max = static_cast<float>(max_range);
@@ -193,11 +212,11 @@ void ParseRawLaser(Tokens& t, const CarmenReadOptions& o, const LogParams& param
     const Pose2 X_OB{t.Num(k + 3), t.Num(k + 4), NormalizeAngle(t.Num(k + 5))};
     s.X_BL = MountingPose(X_OB, X_OL, rear, params);
     k += 11;
-    s.stamp = Time::FromSeconds(t.Num(k));
+    s.stamp = t.Stamp(k);
     out->odom = {s.stamp, X_OB};
   } else {
     if (rear) s.X_BL = RearConvention(params);
-    s.stamp = Time::FromSeconds(t.Num(k));
+    s.stamp = t.Stamp(k);
   }
   out->scan = std::move(s);
 }
@@ -208,7 +227,7 @@ void ParseOdom(Tokens& t, Parsed* out) {
     return;
   }
   const Pose2 pose{t.Num(1), t.Num(2), NormalizeAngle(t.Num(3))};
-  out->odom = {Time::FromSeconds(t.Num(7)), pose};
+  out->odom = {t.Stamp(7), pose};
 }
 
 // Laser line kinds, per laser in the order of preference when a log holds
@@ -240,10 +259,12 @@ FlaserGeometry GuessFlaserGeometry(int beams, double resolution_deg) {
     case 681: case 682: case 683: case 769: return centred(360.0 / 1024 * kDeg);
     case 1080: case 1081: return centred(0.25 * kDeg);
     default:
+      // One beam: on the laser's axis, the increment nominal (it must be > 0).
+      if (beams <= 1) return {0.0, 180 * kDeg};
       if (resolution_deg > 0 && resolution_deg * (beams - 1) <= 360) {
         return centred(resolution_deg * kDeg);
       }
-      return {-90 * kDeg, beams > 1 ? 180 * kDeg / (beams - 1) : 0.0};
+      return {-90 * kDeg, 180 * kDeg / (beams - 1)};
   }
 }
 

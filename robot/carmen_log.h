@@ -77,7 +77,7 @@ struct CarmenReadOptions {
 // or 1081 a quarter degree (UTM-30LX). Any other count: `resolution_deg` apart,
 // centred, where the log's PARAM laser_front_laser_resolution gives one (and
 // it spans at most 360 degrees), else spread evenly over 180 degrees as CARMEN
-// does. The PARAM is not used for the known counts: converted logs keep the
+// does (one beam: on the laser's axis, a nominal 180-degree increment). The PARAM is not used for the known counts: converted logs keep the
 // laser's own resolution there while their lines hold fewer beams (the
 // corrected FR079 and CSAIL logs say 0.5 degrees and hold 180 beams).
 struct FlaserGeometry {

@@ -58,6 +58,28 @@ TEST(CarmenLog, ParsesFlaserOdomAndReportsBadLines) {
   EXPECT_EQ(log->problems.size(), 1u);
 }
 
+// Found by robot/fuzz/carmen_fuzz.cc: a laser line counting no ranges was
+// read as a scan with no beams, and a stamp past what the nanosecond clock
+// holds overflowed it.
+TEST(CarmenLog, ScansWithoutBeamsAndStampsPastTheClockAreBadLines) {
+  const std::string path = Write("omnimerge_carmen_empty_scan.clf",
+      "FLASER 0 0 0 0 0 0 0 10.0 host 10.0\n"
+      "RAWLASER1 0 -2.086 4.172 0.0061 5.6 0.01 0 0 0 11.0 host 11.0\n"
+      "ODOM 0 0 0 0 0 0 1e12 host 1e12\n"
+      "FLASER 1 2.0 0 0 0 0 0 0 -9.3e9 host 12.0\n"
+      "FLASER 1 2.0 0 0 0 0 0 0 13.0 host 13.0\n");
+  auto log = ReadCarmenLog(path);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  ASSERT_EQ(log->problems.size(), 4u);
+  EXPECT_NE(log->problems[0].find(":1: FLASER: FLASER holds no ranges"), std::string::npos) << log->problems[0];
+  EXPECT_NE(log->problems[1].find(":2: RAWLASER1: RAWLASER1 holds no ranges"), std::string::npos)
+      << log->problems[1];
+  EXPECT_NE(log->problems[2].find(":3: ODOM: field 8 '1e12' is not a stamp"), std::string::npos) << log->problems[2];
+  EXPECT_NE(log->problems[3].find(":4: FLASER: field 10 '-9.3e9' is not a stamp"), std::string::npos)
+      << log->problems[3];
+  EXPECT_EQ(log->scans, 1);
+}
+
 TEST(CarmenLog, ScansOnOneStampKeepTheirOrderAndTheirOwnOdometry) {
   // The SLAM-corrected CSAIL log prints its stamps to 6 digits (1.13486e+09):
   // hundreds of lines on one stamp. Each scan must follow its own line's
@@ -140,6 +162,10 @@ TEST(CarmenLog, FlaserGeometryFollowsCarmensBeamCountTable) {
   EXPECT_NEAR(GuessFlaserGeometry(201, 0.5).angle_increment_rad, 0.5 * kDeg, 1e-12);
   EXPECT_NEAR(GuessFlaserGeometry(201).angle_increment_rad, 0.9 * kDeg, 1e-12);
   EXPECT_NEAR(GuessFlaserGeometry(201, 5.0).angle_increment_rad, 0.9 * kDeg, 1e-12);  // > 360 deg
+  // One beam (found by robot/fuzz/carmen_fuzz.cc: its increment was 0, which
+  // every scan user refuses): on the laser's axis, a positive increment.
+  EXPECT_EQ(GuessFlaserGeometry(1).angle_min_rad, 0.0);
+  EXPECT_GT(GuessFlaserGeometry(1).angle_increment_rad, 0.0);
 }
 
 TEST(CarmenLog, FlaserResolutionParamAppliesToTheLinesAfterIt) {

@@ -32,6 +32,33 @@ Status Truncated(const char* what) {
   return DataLoss(std::string(what) + " payload is shorter than its fields");
 }
 
+bool Finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta); }
+
+// What a record's numbers must be, for the writer (nothing else is recorded)
+// and the reader (nothing else is decoded): the empty string when good, else
+// why not. NaN anywhere is corruption; a range limit may be +inf.
+std::string ContentProblem(const LogRecord& record) {
+  if (const auto* s = std::get_if<LaserScan>(&record.data)) {
+    if (!Finite(s->X_BL) || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment) ||
+        std::isnan(s->range_min) || std::isnan(s->range_max)) {
+      return "scan geometry (X_BL, angle_min, angle_increment, range limits) is not finite";
+    }
+    if (!std::isfinite(s->time_increment) || s->time_increment < 0) {
+      return "scan time_increment " + std::to_string(s->time_increment) + " s is not finite and >= 0";
+    }
+    for (size_t i = 0; i < s->ranges.size(); ++i) {
+      if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) return "scan range " + std::to_string(i) + " is NaN or negative";
+    }
+  } else if (const auto* o = std::get_if<Odometry>(&record.data)) {
+    if (!std::isfinite(o->left_m) || !std::isfinite(o->right_m) || !Finite(o->X_OB)) {
+      return "odometry wheel distances or pose are not finite";
+    }
+  } else if (const auto* c = std::get_if<VelocityCommand>(&record.data)) {
+    if (!std::isfinite(c->linear_mps) || !std::isfinite(c->angular_radps)) return "command is not finite";
+  }
+  return "";
+}
+
 Result<LaserScan> DecodeScan(ByteReader& r, Time stamp, uint32_t version) {
   LaserScan s;
   s.stamp = stamp;
@@ -41,20 +68,12 @@ Result<LaserScan> DecodeScan(ByteReader& r, Time stamp, uint32_t version) {
       (version >= 2 && !r.Get(&s.time_increment)) || !r.Get(&n)) {
     return Truncated("scan");
   }
-  if (!std::isfinite(s.time_increment) || s.time_increment < 0) {
-    return DataLoss("scan time_increment " + std::to_string(s.time_increment) + " s is not finite and >= 0");
-  }
   if (r.remaining() != size_t{n} * sizeof(float)) {
     return DataLoss("scan says " + std::to_string(n) + " ranges but holds " +
                     std::to_string(r.remaining()) + " bytes");
   }
   s.ranges.resize(n);
-  for (uint32_t i = 0; i < n; ++i) {
-    OM_CHECK(r.Get(&s.ranges[i]));
-    if (std::isnan(s.ranges[i]) || s.ranges[i] < 0) {
-      return DataLoss("scan range " + std::to_string(i) + " is NaN or negative");
-    }
-  }
+  for (uint32_t i = 0; i < n; ++i) OM_CHECK(r.Get(&s.ranges[i]));
   return s;
 }
 
@@ -132,11 +151,11 @@ Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body, uint32_t versi
   switch (static_cast<RecordType>(type)) {
     case RecordType::kScan: {
       OM_ASSIGN_OR_RETURN(rec.data, DecodeScan(r, stamp, version));
-      return rec;
+      break;
     }
     case RecordType::kImage: {
       OM_ASSIGN_OR_RETURN(rec.data, DecodeImage(r, stamp));
-      return rec;
+      break;
     }
     case RecordType::kOdometry: {
       Odometry o;
@@ -160,6 +179,7 @@ Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body, uint32_t versi
   if (r.remaining() != 0) {
     return DataLoss(std::to_string(r.remaining()) + " unexpected bytes after the payload");
   }
+  if (std::string why = ContentProblem(rec); !why.empty()) return DataLoss(why);
   return rec;
 }
 
@@ -184,18 +204,10 @@ LogWriter::~LogWriter() {
 
 Status LogWriter::Write(const LogRecord& record) {
   if (closed_) return FailedPrecondition("log '" + path_ + "' is closed");
-  if (const auto* s = std::get_if<LaserScan>(&record.data)) {
-    if (!std::isfinite(s->time_increment) || s->time_increment < 0) {
-      return InvalidArgument("scan from '" + record.sensor_id + "' at " + std::to_string(s->stamp.seconds()) +
-                             " s: time_increment is not finite and >= 0; not recorded");
-    }
-    for (size_t i = 0; i < s->ranges.size(); ++i) {
-      if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) {
-        return InvalidArgument("scan from '" + record.sensor_id + "' at " +
-                               std::to_string(s->stamp.seconds()) + " s: range " +
-                               std::to_string(i) + " is NaN or negative; not recorded");
-      }
-    }
+  if (std::string why = ContentProblem(record); !why.empty()) {
+    const std::string from = record.sensor_id.empty() ? "" : " from '" + record.sensor_id + "'";
+    return InvalidArgument("record" + from + " at " + std::to_string(record.stamp().seconds()) + " s: " + why +
+                           "; not recorded");
   }
   const std::vector<uint8_t> body = EncodeRecordBody(record);
   const uint32_t len = static_cast<uint32_t>(body.size());

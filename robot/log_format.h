@@ -41,7 +41,8 @@ struct LogRecord {
 // Body bytes of one record (type, stamp, id, payload), without framing.
 std::vector<uint8_t> EncodeRecordBody(const LogRecord& record);
 // Inverse of EncodeRecordBody for a file of format `version` (1 or 2);
-// rejects malformed or out-of-range content.
+// rejects malformed or out-of-range content (NaN or infinite numbers where
+// the writer refuses them: docs/log-format.md).
 Result<LogRecord> DecodeRecordBody(std::span<const uint8_t> body, uint32_t version = kLogVersion);
 
 // Appends records to `path + ".partial"` and renames it to `path` on Close(),

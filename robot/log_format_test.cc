@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "robot/file_io.h"
@@ -245,6 +246,41 @@ TEST(LogFormat, BadTimeIncrementIsRefusedByTheWriterAndTheReader) {
   const Result<LogRecord> back = DecodeRecordBody(EncodeRecordBody({"laser_front", s}));
   ASSERT_FALSE(back.ok());
   EXPECT_NE(back.status().message().find("time_increment"), std::string::npos);
+}
+
+// NaN anywhere in a record is corruption: the writer does not record it and
+// the reader does not decode it (the run-log fuzz target's property: what is
+// read writes back to the same bytes; this is what the rest may assume).
+TEST(LogFormat, NonFiniteGeometryOdometryAndCommandsAreRefusedByTheWriterAndTheReader) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  LaserScan s;
+  s.angle_increment = 0.01f;
+  s.range_max = std::numeric_limits<float>::infinity();  // no limit: allowed
+  s.ranges = {1.0f};
+  LaserScan bad_mount = s;
+  bad_mount.X_BL.theta = kNaN;
+  LaserScan bad_angle = s;
+  bad_angle.angle_increment = std::numeric_limits<float>::infinity();
+  const std::vector<std::pair<LogRecord, std::string>> bad = {
+      {{"laser_front", bad_mount}, "scan geometry"},
+      {{"laser_front", bad_angle}, "scan geometry"},
+      {{"", Odometry{.left_m = kNaN}}, "odometry"},
+      {{"", Odometry{.X_OB = {0, std::numeric_limits<double>::infinity(), 0}}}, "odometry"},
+      {{"", VelocityCommand{.angular_radps = kNaN}}, "command"},
+  };
+  const std::string path = TempPath("bad_numbers.omlog");
+  auto w = LogWriter::Create(path);
+  ASSERT_TRUE(w.ok());
+  EXPECT_TRUE(w->Write({"laser_front", s}).ok());
+  EXPECT_TRUE(DecodeRecordBody(EncodeRecordBody({"laser_front", s})).ok());
+  for (const auto& [record, what] : bad) {
+    const Status st = w->Write(record);
+    EXPECT_EQ(st.code(), StatusCode::kInvalidArgument) << what;
+    EXPECT_NE(st.message().find(what), std::string::npos) << st.message();
+    const Result<LogRecord> back = DecodeRecordBody(EncodeRecordBody(record));
+    ASSERT_FALSE(back.ok()) << what;
+    EXPECT_NE(back.status().message().find(what), std::string::npos) << back.status().message();
+  }
 }
 
 TEST(LogFormat, NanRangeIsRejectedOnLoad) {

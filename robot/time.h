@@ -16,9 +16,17 @@ class Duration {
   static constexpr Duration FromNanoseconds(int64_t ns) { return Duration(ns); }
   static constexpr Duration FromMicroseconds(int64_t us) { return Duration(us * 1000); }
   static constexpr Duration FromMilliseconds(int64_t ms) { return Duration(ms * 1000000); }
-  // Rounded to the nearest nanosecond.
+  // Rounded to the nearest nanosecond; saturates at the ticks' reach
+  // (+-9.2e9 s, 292 years) instead of overflowing, and NaN reads as 0.
+  // Inputs from outside (logs, command lines) are checked against that reach
+  // where they are read, with an error naming them.
   static constexpr Duration FromSeconds(double s) {
-    return Duration(static_cast<int64_t>(s * 1e9 + (s >= 0 ? 0.5 : -0.5)));
+    constexpr double kMaxNs = 9.2e18;  // ns, just inside int64's 9.22e18
+    const double ns = s * 1e9 + (s >= 0 ? 0.5 : -0.5);
+    if (!(ns == ns)) return Duration(0);
+    if (ns >= kMaxNs) return Duration(static_cast<int64_t>(kMaxNs));
+    if (ns <= -kMaxNs) return Duration(-static_cast<int64_t>(kMaxNs));
+    return Duration(static_cast<int64_t>(ns));
   }
   constexpr int64_t nanoseconds() const { return ns_; }
   constexpr double seconds() const { return static_cast<double>(ns_) * 1e-9; }

@@ -111,7 +111,8 @@ std::vector<PoseGraphInput::Edge> PlaceLoops(const PoseGraphInput& in, const std
       const SignatureMatch m = CompareSignatures(sig[c], sig[q], po.signature);
       cand.emplace_back(m.distance_m, j, m.theta_rad);
     }
-    for (const auto& [distance, j, theta] : BestPlaceCandidates(std::move(cand), po)) {
+    for (const auto& [distance, candidate, theta] : BestPlaceCandidates(std::move(cand), po)) {
+      const int j = candidate;  // a variable, not a binding: lambdas below capture it (clang 14)
       std::optional<ScanPlaceMatch> pm =
           MatchPlace(matcher, *in.scans[j], *in.scans[i], theta, o.grid_step_m, o.grid_min_overlap, po);
       if (!pm) continue;

@@ -14,7 +14,7 @@ namespace omnimerge::nav {
 std::string FormatTrajectory(const std::vector<TimedPose>& poses) {
   std::string out = "# omnimerge-trajectory " + std::to_string(kTrajectoryVersion) +
                     "\n# stamp_s x_m y_m theta_rad\n";
-  char buf[128];
+  char buf[4 * 320 + 8];  // "%.6f" of a double is at most 317 characters (1e308)
   for (const TimedPose& p : poses) {
     std::snprintf(buf, sizeof(buf), "%.6f %.6f %.6f %.6f\n", p.stamp_s, p.pose.x, p.pose.y,
                   p.pose.theta);
@@ -46,8 +46,9 @@ Result<std::vector<TimedPose>> ParseTrajectory(const std::string& text, const st
     if (!have_version) return DataLoss(where + "missing '# omnimerge-trajectory 1' header");
     TimedPose p;
     std::istringstream ls(line);
+    std::string extra;
     if (!(ls >> p.stamp_s >> p.pose.x >> p.pose.y >> p.pose.theta) || !p.pose.IsFinite() ||
-        !std::isfinite(p.stamp_s)) {
+        !std::isfinite(p.stamp_s) || ls >> extra) {
       return DataLoss(where + "expected 'stamp_s x_m y_m theta_rad'");
     }
     if (!out.empty() && p.stamp_s < out.back().stamp_s) {

@@ -20,6 +20,21 @@ TEST(Trajectory, RoundTripsAndRejectsBadFiles) {
   auto bad = ParseTrajectory("# omnimerge-trajectory 1\n2 0 0 0\n1 0 0 0\n", "t.txt");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("t.txt:3"), std::string::npos);
+  // A fifth column is no pose of this format.
+  auto extra = ParseTrajectory("# omnimerge-trajectory 1\n1 0 0 0 7\n", "t.txt");
+  ASSERT_FALSE(extra.ok());
+  EXPECT_NE(extra.status().message().find("t.txt:2"), std::string::npos);
+}
+
+// Found by nav/fuzz/trajectory_fuzz.cc: a pose of 1e100 m overflowed the
+// line buffer, and the file written could not be read back.
+TEST(Trajectory, HugeButFiniteValuesRoundTrip) {
+  const std::vector<TimedPose> poses = {{1e300, {-1e308, 1e200, 8.9e118}}};
+  auto back = ParseTrajectory(FormatTrajectory(poses), "t.txt");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  ASSERT_EQ(back->size(), 1u);
+  EXPECT_DOUBLE_EQ((*back)[0].pose.x, -1e308);
+  EXPECT_DOUBLE_EQ((*back)[0].pose.theta, 8.9e118);
 }
 
 TEST(Relations, PerfectTrajectoryHasZeroErrorAndOffsetsAreMeasured) {
