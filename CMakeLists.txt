@@ -29,6 +29,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-restrict)  # GCC 12 false positives in std::string (PR 105329)
 endif()
 
+# libFuzzer targets, <layer>/fuzz/*_fuzz.cc (`make fuzz`; clang only).
+option(OMNIMERGE_FUZZ "Build the libFuzzer targets in <layer>/fuzz (needs clang)" OFF)
+
 enable_testing()
 find_package(GTest REQUIRED)
 include(GoogleTest)
@@ -50,3 +53,7 @@ add_subdirectory(tests)    # cross-layer tests
 list(REMOVE_DUPLICATES OMNIMERGE_SAN_TARGETS)
 list(REMOVE_ITEM OMNIMERGE_SAN_TARGETS "")
 add_custom_target(san_tests DEPENDS ${OMNIMERGE_SAN_TARGETS})
+if(OMNIMERGE_FUZZ)
+  get_property(fuzz_targets GLOBAL PROPERTY OMNIMERGE_FUZZ_TARGETS)
+  add_custom_target(fuzz_targets DEPENDS ${fuzz_targets})
+endif()

@@ -55,15 +55,23 @@ bench: build
 clean:
 	rm -rf build build-san out
 
-# libFuzzer over the SCIP and P2OS parsers (hw/fuzz/), in build-fuzz/ with clang.
-# FUZZ_SECONDS per target (default 120). Seeds: hw/fuzz/corpus/; new inputs go to
-# build-fuzz/corpus/; crashes are written to build-fuzz/ and fail the target.
+# libFuzzer over every <layer>/fuzz/<name>_fuzz.cc (the SCIP and P2OS parsers, the run
+# log and CARMEN readers, the trajectory readers, scan preparation and PSM, the EKF SLAM), in
+# build-fuzz/ with clang. FUZZ_SECONDS per target (default 120); FUZZ=name runs one.
+# Seeds: <layer>/fuzz/corpus/<name>/; new inputs go to build-fuzz/corpus/<name>/;
+# crashes are written to build-fuzz/ and fail the target.
 FUZZ_SECONDS ?= 120
+# Inputs up to 4 KiB from the start: a SLAM stream needs hundreds of bytes to reach its matches.
+FUZZ_FLAGS ?= -max_len=4096 -len_control=0
+FUZZERS := $(if $(FUZZ),$(wildcard */fuzz/$(FUZZ)_fuzz.cc),$(wildcard */fuzz/*_fuzz.cc))
 .PHONY: fuzz
 fuzz:
 	@command -v clang++ >/dev/null || { echo "clang++ missing: installing clang"; sudo apt-get install -y clang libclang-rt-14-dev || apt-get install -y clang libclang-rt-14-dev; }
-	@test -f build-fuzz/CMakeCache.txt || CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	@test -n "$(FUZZERS)" || { echo "no fuzz target named '$(FUZZ)' (*/fuzz/$(FUZZ)_fuzz.cc)"; exit 1; }
+	CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DOMNIMERGE_FUZZ=ON "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
-	cmake --build build-fuzz -j $(JOBS) --target hw_fuzz_scip hw_fuzz_p2os
-	@for t in scip p2os; do mkdir -p build-fuzz/corpus/$$t; \
-	  (cd build-fuzz && ./hw/hw_fuzz_$$t corpus/$$t ../hw/fuzz/corpus/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1) || exit 1; done
+	cmake --build build-fuzz -j $(JOBS) --target $(foreach f,$(FUZZERS),$(firstword $(subst /, ,$(f)))_fuzz_$(notdir $(f:_fuzz.cc=)))
+	@for f in $(FUZZERS); do layer=$${f%%/*}; name=$$(basename $$f _fuzz.cc); \
+	  mkdir -p build-fuzz/corpus/$$name; seeds=$$layer/fuzz/corpus/$$name; test -d $$seeds || seeds=; \
+	  echo "== $${layer}_fuzz_$$name, $(FUZZ_SECONDS) s"; \
+	  (cd build-fuzz && ./$$layer/$${layer}_fuzz_$$name corpus/$$name $${seeds:+../$$seeds} -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -print_final_stats=1) || exit 1; done

@@ -6,6 +6,8 @@
 #   and *_main.cc. Every folder holding *_test.cc files gets one GoogleTest
 #   executable (<layer>_<subdir>_test) linked to the layer, registered with CTest.
 #   Headers are included as "<layer>/<path>.h" from the project root.
+#   With OMNIMERGE_FUZZ, every <layer>/fuzz/<name>_fuzz.cc is a libFuzzer
+#   executable <layer>_fuzz_<name> linked to the layer (`make fuzz`, clang).
 
 set(OMNIMERGE_ROOT "${CMAKE_SOURCE_DIR}")
 get_filename_component(OMNIMERGE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
@@ -82,4 +84,17 @@ function(omnimerge_layer)
     string(REPLACE "/" "_" exe "${rel}_test")
     omnimerge_tests(NAME ${exe} SOURCES ${tests} LIBS ${target})
   endforeach()
+  if(OMNIMERGE_FUZZ)
+    file(GLOB fuzzers CONFIGURE_DEPENDS "${dir}/fuzz/*_fuzz.cc")
+    foreach(f IN LISTS fuzzers)
+      get_filename_component(name "${f}" NAME_WE)
+      string(REGEX REPLACE "_fuzz$" "" name "${name}")
+      set(exe ${L_NAME}_fuzz_${name})
+      add_executable(${exe} ${f})
+      target_link_libraries(${exe} PRIVATE ${target})
+      target_compile_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
+      target_link_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
+      set_property(GLOBAL APPEND PROPERTY OMNIMERGE_FUZZ_TARGETS ${exe})
+    endforeach()
+  endif()
 endfunction()

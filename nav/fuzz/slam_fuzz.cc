@@ -1,0 +1,104 @@
+// libFuzzer target: the EKF SLAM (nav/slam/ekf_slam.h) fed a stream of
+// odometry messages and scans built from arbitrary bytes, as a log, a robot
+// or the simulator would feed it: stamps that repeat, go back or jump, wheel
+// distances of any size (NaN included), one or two lasers, sweeping or not,
+// scans of a box room seen from the integrated pose or ranges of any value.
+// Whatever comes in, the filter's state must stay finite and its covariance
+// symmetric. Build and run with `make fuzz`.
+#include <fuzzer/FuzzedDataProvider.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+
+#include "nav/slam/ekf_slam.h"
+
+namespace {
+
+using omnimerge::Duration;
+using omnimerge::LaserScan;
+using omnimerge::Odometry;
+using omnimerge::Pose2;
+using omnimerge::Time;
+
+// Range from the laser at X_WL along bearing b to the walls of a 6 m x 4 m
+// box centred on the origin (+inf when the laser is outside it).
+float BoxRange(const Pose2& X_WL, double b) {
+  const double c = std::cos(X_WL.theta + b), s = std::sin(X_WL.theta + b);
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [n, d] : {std::pair{0, 3.0}, {0, -3.0}, {1, 2.0}, {1, -2.0}}) {
+    const double dir = n == 0 ? c : s, from = n == 0 ? X_WL.x : X_WL.y;
+    if (std::fabs(dir) < 1e-12) continue;
+    const double t = (d - from) / dir;
+    if (t > 0) best = std::min(best, t);
+  }
+  return static_cast<float>(best);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  namespace nav = omnimerge::nav;
+  FuzzedDataProvider in(data, size);
+  nav::EkfSlamOptions options;
+  options.wait_for_odometry = in.ConsumeBool();
+  if (in.ConsumeBool()) options.lasers = {"laser_front"};
+  auto slam = nav::EkfSlam::Create(options);
+  if (!slam.ok()) __builtin_trap();
+
+  Time t = Time::FromSeconds(100);
+  Pose2 X_WB{0.5, 0.2, 0.1};  // the base in the room, integrated from the odometry fed
+  Pose2 X_OB;                 // ... and as the odometry says
+  for (int k = 0; k < 60 && in.remaining_bytes() > 0; ++k) {
+    t += Duration::FromNanoseconds(in.ConsumeIntegralInRange<int64_t>(-50'000'000, 300'000'000));
+    switch (in.ConsumeIntegralInRange<int>(0, 3)) {
+      case 0: {  // odometry: a small plausible step, or any two doubles
+        Odometry o;
+        o.stamp = t;
+        if (in.ConsumeBool()) {
+          o.left_m = in.ConsumeFloatingPointInRange<double>(-0.05, 0.1);
+          o.right_m = in.ConsumeFloatingPointInRange<double>(-0.05, 0.1);
+        } else {
+          o.left_m = in.ConsumeFloatingPoint<double>();
+          o.right_m = in.ConsumeFloatingPoint<double>();
+        }
+        const double ds = 0.5 * (o.left_m + o.right_m), dth = (o.right_m - o.left_m) / 0.33;
+        if (std::isfinite(ds) && std::isfinite(dth) && std::fabs(ds) < 1 && std::fabs(dth) < 1) {
+          const Pose2 step{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
+          X_WB = X_WB * step;
+          X_OB = X_OB * step;
+        }
+        o.X_OB = X_OB;
+        slam->AddOdometry(o);
+        break;
+      }
+      default: {  // a scan of one of the two lasers
+        const bool rear = in.ConsumeIntegralInRange<int>(0, 3) == 0;
+        LaserScan s;
+        s.stamp = t;
+        s.X_BL = rear ? Pose2{-0.1, 0, std::numbers::pi} : Pose2{0.1, 0, 0};
+        s.angle_min = -2.086f;
+        s.angle_increment = 0.0061359f;
+        s.range_min = 0.02f;
+        s.range_max = 5.6f;
+        s.time_increment = in.ConsumeBool() ? 9.77e-5f : 0.f;
+        const bool room = in.ConsumeIntegralInRange<int>(0, 7) != 0;
+        s.ranges.resize(in.ConsumeBool() ? 682 : in.ConsumeIntegralInRange<size_t>(1, 700));
+        const Pose2 X_WL = X_WB * s.X_BL;
+        for (size_t i = 0; i < s.ranges.size(); ++i) {
+          const float r = room ? BoxRange(X_WL, s.BeamAngle(i)) : in.ConsumeFloatingPoint<float>();
+          s.ranges[i] = std::isnan(r) || r < 0 || r > s.range_max ? LaserScan::kNoReturn : r;
+        }
+        slam->AddScan(rear ? "laser_rear" : "laser_front", s);
+      }
+    }
+  }
+  slam->EndOfInput();
+  const Eigen::VectorXd x = slam->state();
+  const Eigen::MatrixXd P = slam->covariance();
+  if (!x.allFinite() || !P.allFinite()) __builtin_trap();
+  if (!(P - P.transpose()).isZero(1e-6 * (1 + P.cwiseAbs().maxCoeff()))) __builtin_trap();
+  return 0;
+}
