@@ -174,7 +174,8 @@ LaserScan UrgDriver::MakeScan(const scip::ScanData& data, Time received) {
   // of steps is that many step times apart. The stamp (the sensor's clock) is
   // read as the first measured step's time.
   if (params_.scan_rpm > 0) {
-    scan.time_increment = static_cast<float>(60.0 / (params_.scan_rpm * double{params_.ares}) * request_.cluster);
+    const double step_s = 60.0 / (params_.scan_rpm * static_cast<double>(params_.ares));  // s per step
+    scan.time_increment = static_cast<float>(step_s * request_.cluster);
   }
   scan.ranges.reserve(data.ranges_mm.size());
   for (uint32_t mm : data.ranges_mm) {

@@ -47,7 +47,9 @@ std::string ContentProblem(const LogRecord& record) {
       return "scan time_increment " + std::to_string(s->time_increment) + " s is not finite and >= 0";
     }
     for (size_t i = 0; i < s->ranges.size(); ++i) {
-      if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) return "scan range " + std::to_string(i) + " is NaN or negative";
+      if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) {
+        return "scan range " + std::to_string(i) + " is NaN or negative";
+      }
     }
   } else if (const auto* o = std::get_if<Odometry>(&record.data)) {
     if (!std::isfinite(o->left_m) || !std::isfinite(o->right_m) || !Finite(o->X_OB)) {

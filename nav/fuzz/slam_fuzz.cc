@@ -1,10 +1,12 @@
-// libFuzzer target: the EKF SLAM (nav/slam/ekf_slam.h) fed a stream of
+// libFuzzer target: the EKF SLAM (nav/slam/ekf_slam.h), with the options of
+// a log's EKF alone, of the EKF that feeds the pose graph (then the graph
+// too: nav/slam/pose_graph.h) or its defaults, fed a stream of
 // odometry messages and scans built from arbitrary bytes, as a log, a robot
 // or the simulator would feed it: stamps that repeat, go back or jump, wheel
 // distances of any size (NaN included), one or two lasers, sweeping or not,
 // scans of a box room seen from the integrated pose or ranges of any value.
 // Whatever comes in, the filter's state must stay finite and its covariance
-// symmetric. Build and run with `make fuzz`.
+// symmetric, and the graph's poses finite. Build and run with `make fuzz`.
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include <cmath>
@@ -14,6 +16,7 @@
 #include <numbers>
 
 #include "nav/slam/ekf_slam.h"
+#include "nav/slam/pose_graph.h"
 
 namespace {
 
@@ -42,7 +45,8 @@ float BoxRange(const Pose2& X_WL, double b) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace nav = omnimerge::nav;
   FuzzedDataProvider in(data, size);
-  nav::EkfSlamOptions options;
+  const int kind = in.ConsumeIntegralInRange<int>(0, 2);  // defaults, EKF alone, for the graph
+  nav::EkfSlamOptions options = kind == 0 ? nav::EkfSlamOptions{} : nav::LaserLogSlamOptions(kind == 2);
   options.wait_for_odometry = in.ConsumeBool();
   if (in.ConsumeBool()) options.lasers = {"laser_front"};
   auto slam = nav::EkfSlam::Create(options);
@@ -100,5 +104,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const Eigen::MatrixXd P = slam->covariance();
   if (!x.allFinite() || !P.allFinite()) __builtin_trap();
   if (!(P - P.transpose()).isZero(1e-6 * (1 + P.cwiseAbs().maxCoeff()))) __builtin_trap();
+  if (kind == 2) {
+    auto graph = nav::OptimizePoseGraph(*slam);
+    if (graph.ok()) {
+      for (const auto& p : graph->poses) {
+        if (!p.pose.IsFinite()) __builtin_trap();
+      }
+    }
+  }
   return 0;
 }
