@@ -32,14 +32,12 @@ Status Truncated(const char* what) {
   return DataLoss(std::string(what) + " payload is shorter than its fields");
 }
 
-bool Finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta); }
-
 // What a record's numbers must be, for the writer (nothing else is recorded)
 // and the reader (nothing else is decoded): the empty string when good, else
 // why not. NaN anywhere is corruption; a range limit may be +inf.
 std::string ContentProblem(const LogRecord& record) {
   if (const auto* s = std::get_if<LaserScan>(&record.data)) {
-    if (!Finite(s->X_BL) || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment) ||
+    if (!s->X_BL.IsFinite() || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment) ||
         std::isnan(s->range_min) || std::isnan(s->range_max)) {
       return "scan geometry (X_BL, angle_min, angle_increment, range limits) is not finite";
     }
@@ -52,7 +50,7 @@ std::string ContentProblem(const LogRecord& record) {
       }
     }
   } else if (const auto* o = std::get_if<Odometry>(&record.data)) {
-    if (!std::isfinite(o->left_m) || !std::isfinite(o->right_m) || !Finite(o->X_OB)) {
+    if (!std::isfinite(o->left_m) || !std::isfinite(o->right_m) || !o->X_OB.IsFinite()) {
       return "odometry wheel distances or pose are not finite";
     }
   } else if (const auto* c = std::get_if<VelocityCommand>(&record.data)) {

@@ -57,10 +57,8 @@ omnimerge::nav::ScanMotion TakeMotion(FuzzedDataProvider& in) {
           .turn_radps = in.ConsumeFloatingPoint<float>()};
 }
 
-bool Finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta); }
-
 void CheckPolar(const omnimerge::nav::PolarScan& p) {
-  if (!(p.angle_increment > 0) || !std::isfinite(p.angle_min) || !Finite(p.X_BS)) __builtin_trap();
+  if (!(p.angle_increment > 0) || !std::isfinite(p.angle_min) || !p.X_BS.IsFinite()) __builtin_trap();
   int valid = 0;
   for (int i = 0; i < p.size(); ++i) {
     if (!std::isfinite(p.range[i]) || p.range[i] < 0) __builtin_trap();
@@ -90,7 +88,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   CheckPolar(*cur);
   if (ref->size() != cur->size()) return 0;  // layouts differ: not a pair PSM is asked to match
   const nav::PsmMatch m = nav::PolarScanMatcher().Match(*ref, *cur, guess);
-  if (m.ok() && (!Finite(m.X_RC) || !m.covariance.allFinite())) __builtin_trap();
+  if (m.ok() && (!m.X_RC.IsFinite() || !m.covariance.allFinite())) __builtin_trap();
   if (!m.ok() && m.why.empty()) __builtin_trap();
   return 0;
 }

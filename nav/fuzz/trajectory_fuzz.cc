@@ -10,32 +10,26 @@
 #include "nav/slam/trajectory.h"
 #include "robot/fuzz/fuzz_file.h"
 
-namespace {
-
-bool Finite(const omnimerge::Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta); }
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace nav = omnimerge::nav;
   const std::string text(reinterpret_cast<const char*>(data), size);
   if (auto t = nav::ParseTrajectory(text, "fuzz"); t.ok()) {
     for (const auto& p : *t) {
-      if (!Finite(p.pose) || !std::isfinite(p.stamp_s)) __builtin_trap();
+      if (!p.pose.IsFinite() || !std::isfinite(p.stamp_s)) __builtin_trap();
     }
     auto again = nav::ParseTrajectory(nav::FormatTrajectory(*t), "fuzz");
     if (!again.ok() || again->size() != t->size()) __builtin_trap();
   }
   if (auto t = nav::ParsePlainTrajectory(text, "fuzz"); t.ok()) {
     for (const auto& p : *t) {
-      if (!Finite(p.pose) || !std::isfinite(p.stamp_s)) __builtin_trap();
+      if (!p.pose.IsFinite() || !std::isfinite(p.stamp_s)) __builtin_trap();
     }
   }
   const std::string& path = omnimerge::fuzz::ScratchPath(".relations");
   if (omnimerge::fuzz::WriteScratch(path, text)) {
     if (auto r = nav::ReadRelations(path); r.ok()) {
       for (const auto& rel : *r) {
-        if (!Finite(rel.delta) || !std::isfinite(rel.t1) || !std::isfinite(rel.t2)) __builtin_trap();
+        if (!rel.delta.IsFinite() || !std::isfinite(rel.t1) || !std::isfinite(rel.t2)) __builtin_trap();
       }
     }
   }

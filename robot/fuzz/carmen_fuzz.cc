@@ -1,7 +1,7 @@
 // libFuzzer target: the CARMEN log reader (robot/carmen_log.h) on arbitrary
 // text. Whatever the lines hold, every record it returns must be what the
-// rest of the program may assume of a scan or an odometry message: finite
-// stamps in order, no NaN range, a positive finite beam increment, finite
+// rest of the program may assume of a scan or an odometry message: stamps in
+// order, no NaN range, a positive finite beam increment, finite
 // poses. Build and run with `make fuzz` (clang).
 #include <cmath>
 #include <cstddef>
@@ -14,26 +14,21 @@
 
 namespace {
 
-bool Finite(const omnimerge::Pose2& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta);
-}
-
 void Check(const omnimerge::CarmenLog& log) {
-  double last = -INFINITY;
+  omnimerge::Time last = omnimerge::Time::FromNanoseconds(INT64_MIN);
   for (const auto& record : log.records) {
-    const double t = record.stamp().seconds();
-    if (!std::isfinite(t) || t < last) __builtin_trap();
-    last = t;
+    if (record.stamp() < last) __builtin_trap();
+    last = record.stamp();
     if (const auto* scan = std::get_if<omnimerge::LaserScan>(&record.data)) {
       if (!(scan->angle_increment > 0) || !std::isfinite(scan->angle_increment) ||
-          !std::isfinite(scan->angle_min) || !Finite(scan->X_BL) || scan->ranges.empty()) {
+          !std::isfinite(scan->angle_min) || !scan->X_BL.IsFinite() || scan->ranges.empty()) {
         __builtin_trap();
       }
       for (float r : scan->ranges) {
         if (std::isnan(r) || r < 0) __builtin_trap();
       }
     } else if (const auto* odom = std::get_if<omnimerge::Odometry>(&record.data)) {
-      if (!Finite(odom->X_OB) || !std::isfinite(odom->left_m) || !std::isfinite(odom->right_m)) {
+      if (!odom->X_OB.IsFinite() || !std::isfinite(odom->left_m) || !std::isfinite(odom->right_m)) {
         __builtin_trap();
       }
     }
