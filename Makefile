@@ -61,8 +61,9 @@ clean:
 # Seeds: <layer>/fuzz/corpus/<name>/; new inputs go to build-fuzz/corpus/<name>/;
 # crashes are written to build-fuzz/ and fail the target.
 FUZZ_SECONDS ?= 120
-# Inputs up to 4 KiB from the start: a SLAM stream needs hundreds of bytes to reach its matches.
-FUZZ_FLAGS ?= -max_len=4096 -len_control=0
+# Inputs up to 4 KiB from the start (a SLAM stream needs hundreds of bytes to reach its
+# matches); no input may ask for more than 256 MB at once (a count a file cannot hold).
+FUZZ_FLAGS ?= -max_len=4096 -len_control=0 -malloc_limit_mb=256
 FUZZERS := $(if $(FUZZ),$(wildcard */fuzz/$(FUZZ)_fuzz.cc),$(wildcard */fuzz/*_fuzz.cc))
 .PHONY: fuzz
 fuzz:

@@ -44,6 +44,7 @@ bool GetScan(ByteReader& r, LaserScan* s) {
       !r.Get(&s->range_min) || !r.Get(&s->range_max) || !r.Get(&n) || r.remaining() < size_t{n} * 4) {
     return false;
   }
+  if (!s->X_BL.IsFinite() || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment)) return false;
   s->stamp = Time::FromNanoseconds(ns);
   s->ranges.resize(n);
   for (float& v : s->ranges) {
@@ -69,7 +70,12 @@ std::vector<uint8_t> EncodeRefs(const SavedMap& m) {
 
 Status DecodeRefs(ByteReader& r, SavedMap* m) {
   uint32_t n;
-  if (!r.Get(&n) || n > (1u << 24)) return DataLoss("reference count is missing or absurd");
+  // A reference takes 36 bytes at least (stamp, pose, scan count): a count
+  // the section cannot hold is refused before anything is allocated for it.
+  constexpr size_t kMinReferenceBytes = 8 + 3 * 8 + 4;
+  if (!r.Get(&n) || n > r.remaining() / kMinReferenceBytes) {
+    return DataLoss("reference count is missing or more than the section holds");
+  }
   m->references.resize(n);
   for (uint32_t i = 0; i < n; ++i) {
     SavedReference& ref = m->references[i];
@@ -78,13 +84,14 @@ Status DecodeRefs(ByteReader& r, SavedMap* m) {
     if (!r.Get(&ns) || !r.GetPose(&ref.X_MR) || !r.Get(&k) || k > 64) {
       return DataLoss("reference " + std::to_string(i) + " is truncated");
     }
+    if (!ref.X_MR.IsFinite()) return DataLoss("reference " + std::to_string(i) + " pose is not finite");
     ref.stamp = Time::FromNanoseconds(ns);
     ref.scans.resize(k);
     ref.sensor_ids.resize(k);
     for (uint32_t j = 0; j < k; ++j) {
       if (!r.GetString(&ref.sensor_ids[j]) || !GetScan(r, &ref.scans[j])) {
         return DataLoss("scan " + std::to_string(j) + " of reference " + std::to_string(i) +
-                        " is truncated or holds a NaN/negative range");
+                        " is truncated, or holds a NaN/negative range or a non-finite geometry");
       }
     }
   }
@@ -102,7 +109,7 @@ std::vector<uint8_t> EncodeEkf(const SavedMap& m) {
 
 Status DecodeEkf(ByteReader& r, SavedMap* m) {
   uint32_t n;
-  if (!r.Get(&n) || r.remaining() != (size_t{n} + size_t{n} * n) * 8) {
+  if (!r.Get(&n) || n > r.remaining() / 8 || r.remaining() != (size_t{n} + size_t{n} * n) * 8) {
     return DataLoss("EKF section size does not match its state dimension");
   }
   m->state.resize(n);

@@ -2,8 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
+
+#include "robot/file_io.h"
 
 namespace omnimerge::nav {
 namespace {
@@ -85,6 +89,33 @@ TEST(SavedMap, NewerVersionAndForeignFilesAreRejected) {
   auto f = DecodeMap(std::span(reinterpret_cast<const uint8_t*>(text.data()), text.size()), "x");
   EXPECT_NE(f.status().message().find("not an omnimerge map"), std::string::npos);
   EXPECT_EQ(LoadMap("/nonexistent/map.ommap").status().code(), StatusCode::kNotFound);
+}
+
+// Found by nav/fuzz/map_fuzz.cc: a reference count of 2^24 in a section of
+// a few bytes made the decoder allocate 2 GB before it found the section
+// short. Counts the section cannot hold are refused first; so are scans
+// whose geometry is NaN.
+TEST(SavedMap, CountsPastTheSectionAndNonFiniteScansAreClearErrors) {
+  std::vector<uint8_t> bytes = EncodeMap(MakeMap(2, 5));
+  uint64_t meta_len = 0;
+  std::memcpy(&meta_len, &bytes[16 + 4], 8);
+  const size_t refs = 16 + 12 + meta_len + 4;  // REFS: tag, length, body, crc
+  uint64_t refs_len = 0;
+  std::memcpy(&refs_len, &bytes[refs + 4], 8);
+  const uint32_t huge = 1u << 24;
+  std::memcpy(&bytes[refs + 12], &huge, 4);
+  const uint32_t crc = Crc32(std::span(&bytes[refs + 12], refs_len));
+  std::memcpy(&bytes[refs + 12 + refs_len], &crc, 4);
+  auto r = DecodeMap(bytes, "huge.ommap");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("REFS: reference count is missing or more than the section holds"),
+            std::string::npos) << r.status().message();
+
+  SavedMap m = MakeMap(2, 6);
+  m.references[1].scans[0].X_BL.theta = std::numeric_limits<double>::quiet_NaN();
+  auto nan = DecodeMap(EncodeMap(m), "nan.ommap");
+  ASSERT_FALSE(nan.ok());
+  EXPECT_NE(nan.status().message().find("scan 0 of reference 1"), std::string::npos) << nan.status().message();
 }
 
 TEST(SavedMap, InconsistentMapsAreNotSaved) {
