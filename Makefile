@@ -57,7 +57,8 @@ clean:
 
 # libFuzzer over every <layer>/fuzz/<name>_fuzz.cc (the SCIP and P2OS parsers, the run
 # log and CARMEN readers, the trajectory readers, scan preparation and PSM, the EKF SLAM
-# and pose graph, world files; docs/architecture.md), in build-fuzz/ with clang. FUZZ_SECONDS per target (default 120); FUZZ=name runs one.
+# and pose graph, saved maps, world and hardware files; docs/architecture.md), in build-fuzz/
+# with clang. FUZZ_SECONDS per target (default 120); FUZZ=name runs one.
 # Seeds: <layer>/fuzz/corpus/<name>/; new inputs go to build-fuzz/corpus/<name>/;
 # crashes are written to build-fuzz/ and fail the target.
 FUZZ_SECONDS ?= 120

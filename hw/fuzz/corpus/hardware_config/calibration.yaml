@@ -1,0 +1,9 @@
+version: 1
+alpha: 5.0
+r0: 0.04
+focal: 300
+center_u: 320
+center_v: 240
+radius_min: 40
+radius_max: 230
+heading_offset: 0.1
