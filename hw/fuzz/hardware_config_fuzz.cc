@@ -14,7 +14,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace hw = omnimerge::hw;
-  const std::string& path = omnimerge::fuzz::ScratchPath(".yaml");
+  const std::string& path = omnimerge::fuzz::ScratchPath();
   if (!omnimerge::fuzz::WriteScratch(path, {reinterpret_cast<const char*>(data), size})) return 0;
   if (auto c = hw::LoadHardwareConfig(path); c.ok() && c->Validate().ok()) {
     if (!c->Description().Validate().ok()) __builtin_trap();

@@ -25,7 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (!p.pose.IsFinite() || !std::isfinite(p.stamp_s)) __builtin_trap();
     }
   }
-  const std::string& path = omnimerge::fuzz::ScratchPath(".relations");
+  const std::string& path = omnimerge::fuzz::ScratchPath();
   if (omnimerge::fuzz::WriteScratch(path, text)) {
     if (auto r = nav::ReadRelations(path); r.ok()) {
       for (const auto& rel : *r) {

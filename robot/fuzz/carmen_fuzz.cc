@@ -38,7 +38,7 @@ void Check(const omnimerge::CarmenLog& log) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = omnimerge::fuzz::ScratchPath(".log");
+  const std::string& path = omnimerge::fuzz::ScratchPath();
   if (!omnimerge::fuzz::WriteScratch(path, {reinterpret_cast<const char*>(data), size})) return 0;
   auto log = omnimerge::ReadCarmenLog(path);
   if (log.ok()) Check(*log);

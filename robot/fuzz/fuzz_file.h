@@ -12,11 +12,11 @@
 
 namespace omnimerge::fuzz {
 
-inline const std::string& ScratchPath(const char* suffix) {
-  static const std::string path = [&] {
+inline const std::string& ScratchPath() {
+  static const std::string path = [] {
     const char* dir = std::getenv("TMPDIR");
     std::string d = dir ? dir : (access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp");
-    return d + "/omnimerge-fuzz-" + std::to_string(getpid()) + suffix;
+    return d + "/omnimerge-fuzz-" + std::to_string(getpid());
   }();
   static const bool cleanup = [] { return std::atexit([] { std::remove(path.c_str()); }) == 0; }();
   (void)cleanup;

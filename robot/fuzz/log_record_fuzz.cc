@@ -27,7 +27,7 @@ void CheckRoundTrip(const omnimerge::LogRecord& record) {
 }
 
 void ReadFile(const std::string& bytes) {
-  const std::string& path = omnimerge::fuzz::ScratchPath(".oml");
+  const std::string& path = omnimerge::fuzz::ScratchPath();
   if (!omnimerge::fuzz::WriteScratch(path, bytes)) return;
   auto reader = omnimerge::LogReader::Open(path);
   if (!reader.ok()) return;
