@@ -14,8 +14,9 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace hw = omnimerge::hw;
-  const std::string& path = omnimerge::fuzz::ScratchPath();
-  if (!omnimerge::fuzz::WriteScratch(path, {reinterpret_cast<const char*>(data), size})) return 0;
+  const omnimerge::fuzz::ScratchFile file({reinterpret_cast<const char*>(data), size});
+  if (!file.ok()) return 0;
+  const std::string& path = file.path();
   if (auto c = hw::LoadHardwareConfig(path); c.ok() && c->Validate().ok()) {
     if (!c->Description().Validate().ok()) __builtin_trap();
   }

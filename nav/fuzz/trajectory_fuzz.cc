@@ -25,9 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (!p.pose.IsFinite() || !std::isfinite(p.stamp_s)) __builtin_trap();
     }
   }
-  const std::string& path = omnimerge::fuzz::ScratchPath();
-  if (omnimerge::fuzz::WriteScratch(path, text)) {
-    if (auto r = nav::ReadRelations(path); r.ok()) {
+  if (const omnimerge::fuzz::ScratchFile file(text); file.ok()) {
+    if (auto r = nav::ReadRelations(file.path()); r.ok()) {
       for (const auto& rel : *r) {
         if (!rel.delta.IsFinite() || !std::isfinite(rel.t1) || !std::isfinite(rel.t2)) __builtin_trap();
       }

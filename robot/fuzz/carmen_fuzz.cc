@@ -38,8 +38,9 @@ void Check(const omnimerge::CarmenLog& log) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string& path = omnimerge::fuzz::ScratchPath();
-  if (!omnimerge::fuzz::WriteScratch(path, {reinterpret_cast<const char*>(data), size})) return 0;
+  const omnimerge::fuzz::ScratchFile file({reinterpret_cast<const char*>(data), size});
+  if (!file.ok()) return 0;
+  const std::string& path = file.path();
   auto log = omnimerge::ReadCarmenLog(path);
   if (log.ok()) Check(*log);
   auto without_odom = omnimerge::ReadCarmenLog(path, {.read_rear = false, .odom_lines = false});

@@ -1,6 +1,7 @@
 // A scratch file for fuzz targets whose parser reads a path: the input bytes
-// are written to one file per process under /dev/shm (or TMPDIR) and removed
-// when the process ends.
+// are written to one file per process under /dev/shm (or TMPDIR) for as long
+// as the ScratchFile lives (a crash mid-parse leaves it behind; libFuzzer
+// keeps the input anyway).
 #pragma once
 
 #include <unistd.h>
@@ -12,23 +13,29 @@
 
 namespace omnimerge::fuzz {
 
-inline const std::string& ScratchPath() {
-  static const std::string path = [] {
-    const char* dir = std::getenv("TMPDIR");
-    std::string d = dir ? dir : (access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp");
-    return d + "/omnimerge-fuzz-" + std::to_string(getpid());
-  }();
-  static const bool cleanup = [] { return std::atexit([] { std::remove(path.c_str()); }) == 0; }();
-  (void)cleanup;
-  return path;
-}
+class ScratchFile {
+ public:
+  explicit ScratchFile(std::string_view bytes) : path_(Path()) {
+    FILE* f = std::fopen(path_.c_str(), "wb");
+    if (!f) return;
+    ok_ = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+    ok_ = std::fclose(f) == 0 && ok_;
+  }
+  ~ScratchFile() { std::remove(path_.c_str()); }
+  ScratchFile(const ScratchFile&) = delete;
+  ScratchFile& operator=(const ScratchFile&) = delete;
 
-// Writes `bytes` to the scratch file; false if it cannot (the input is skipped).
-inline bool WriteScratch(const std::string& path, std::string_view bytes) {
-  FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) return false;
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  return std::fclose(f) == 0 && ok;
-}
+  bool ok() const { return ok_; }  // false: the input could not be written (skip it)
+  const std::string& path() const { return path_; }
+
+ private:
+  static std::string Path() {
+    const char* dir = std::getenv("TMPDIR");
+    const std::string d = dir ? dir : (access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp");
+    return d + "/omnimerge-fuzz-" + std::to_string(getpid());
+  }
+  std::string path_;
+  bool ok_ = false;
+};
 
 }  // namespace omnimerge::fuzz

@@ -27,9 +27,9 @@ void CheckRoundTrip(const omnimerge::LogRecord& record) {
 }
 
 void ReadFile(const std::string& bytes) {
-  const std::string& path = omnimerge::fuzz::ScratchPath();
-  if (!omnimerge::fuzz::WriteScratch(path, bytes)) return;
-  auto reader = omnimerge::LogReader::Open(path);
+  const omnimerge::fuzz::ScratchFile file(bytes);
+  if (!file.ok()) return;
+  auto reader = omnimerge::LogReader::Open(file.path());
   if (!reader.ok()) return;
   const int64_t start = reader->Tell();
   for (int i = 0; i < 10000; ++i) {  // records: each reads at least its framing
