@@ -193,8 +193,9 @@ TEST(PlaceScore, WeightsFileRoundTripsAndRejectsForeignFiles) {
   ASSERT_TRUE(SaveWeights(dir + "/w.txt", w).ok());
   const auto back = LoadWeights(dir + "/w.txt");
   ASSERT_TRUE(back.ok()) << back.status().message();
-  for (int c = 0; c < 3; ++c)
-    for (int b = 0; b < 6; ++b) EXPECT_NEAR(back->w[c][b], w.w[c][b], 1e-8);
+  // Exactly: written with 17 digits (9 before; nav/fuzz/place_files_fuzz.cc
+  // asks for the same weights back), so trained weights reload bit for bit.
+  EXPECT_EQ(*back, w);
   ASSERT_TRUE(WriteFileAtomically(dir + "/bad.txt", std::string("hello 1\n1 2 3\n")).ok());
   EXPECT_EQ(LoadWeights(dir + "/bad.txt").status().code(), StatusCode::kDataLoss);
   ASSERT_TRUE(WriteFileAtomically(dir + "/short.txt", std::string("omnimerge-haar-weights 1\n1 2 3\n")).ok());

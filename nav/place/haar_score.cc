@@ -121,7 +121,7 @@ Status HaarWeights::Validate() const {
 Status SaveWeights(const std::string& path, const HaarWeights& w) {
   OM_RETURN_IF_ERROR(w.Validate());
   std::ostringstream os;
-  os.precision(9);
+  os.precision(std::numeric_limits<double>::max_digits10);  // reads back to the same doubles
   os << kWeightsMagic << " " << kWeightsVersion << "\n";
   for (int c = 0; c < kChannels; ++c) {
     for (int b = 0; b < kNumBins; ++b) os << (b ? " " : "") << w.w[c][b];
