@@ -17,6 +17,7 @@
 
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/pose_graph.h"
+#include "robot/differential_drive.h"
 
 namespace {
 
@@ -70,7 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         }
         const double ds = 0.5 * (o.left_m + o.right_m), dth = (o.right_m - o.left_m) / 0.33;
         if (std::isfinite(ds) && std::isfinite(dth) && std::fabs(ds) < 1 && std::fabs(dth) < 1) {
-          const Pose2 step{ds * std::cos(0.5 * dth), ds * std::sin(0.5 * dth), dth};
+          const Pose2 step = omnimerge::MidHeadingStep(ds, dth);
           X_WB = X_WB * step;
           X_OB = X_OB * step;
         }
