@@ -38,11 +38,10 @@ class Tokens {
   }
   int nonfinite_ranges() const { return nonfinite_ranges_; }
   // Parses token i as a stamp (s): a finite number the nanosecond clock can
-  // hold (robot/time.h: +-9.2e9 s).
+  // hold (Duration::kMaxSeconds, +-9.2e9 s).
   Time Stamp(size_t i) {
-    constexpr double kMaxStampS = 9.2e9;  // s, int64 nanoseconds' reach
     const double v = Num(i);  // 0 when it fails
-    if (!(std::abs(v) < kMaxStampS)) {
+    if (!(std::abs(v) < Duration::kMaxSeconds)) {
       Fail("field " + std::to_string(i + 1) + " '" + tokens_[i] + "' is not a stamp (|s| < 9.2e9)");
       return Time();
     }

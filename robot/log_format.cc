@@ -34,21 +34,10 @@ Status Truncated(const char* what) {
 
 // What a record's numbers must be, for the writer (nothing else is recorded)
 // and the reader (nothing else is decoded): the empty string when good, else
-// why not. NaN anywhere is corruption; a range limit may be +inf.
+// why not.
 std::string ContentProblem(const LogRecord& record) {
   if (const auto* s = std::get_if<LaserScan>(&record.data)) {
-    if (!s->X_BL.IsFinite() || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment) ||
-        std::isnan(s->range_min) || std::isnan(s->range_max)) {
-      return "scan geometry (X_BL, angle_min, angle_increment, range limits) is not finite";
-    }
-    if (!std::isfinite(s->time_increment) || s->time_increment < 0) {
-      return "scan time_increment " + std::to_string(s->time_increment) + " s is not finite and >= 0";
-    }
-    for (size_t i = 0; i < s->ranges.size(); ++i) {
-      if (std::isnan(s->ranges[i]) || s->ranges[i] < 0) {
-        return "scan range " + std::to_string(i) + " is NaN or negative";
-      }
-    }
+    return ScanContentProblem(*s);
   } else if (const auto* o = std::get_if<Odometry>(&record.data)) {
     if (!std::isfinite(o->left_m) || !std::isfinite(o->right_m) || !o->X_OB.IsFinite()) {
       return "odometry wheel distances or pose are not finite";

@@ -37,6 +37,12 @@ struct LaserScan {
   bool operator==(const LaserScan&) const = default;
 };
 
+// Why `scan` breaks what its fields promise, "" when it keeps it: NaN or
+// infinite geometry (X_BL, angle_min, angle_increment; a range limit may be
+// +inf, not NaN), a negative or non-finite time_increment, a NaN or negative
+// range. What the run log and saved maps refuse to write and to read.
+std::string ScanContentProblem(const LaserScan& scan);
+
 // Calibration of a camera looking up into an equiangular mirror (Chahl &
 // Srinivasan 1997): mirror profile r(theta) = r0 * cos(k theta)^(-1/k),
 // k = (1 + alpha) / 2; a pixel ray at angle theta off the axis sees the world

@@ -20,8 +20,9 @@ class Duration {
   // (+-9.2e9 s, 292 years) instead of overflowing, and NaN reads as 0.
   // Inputs from outside (logs, command lines) are checked against that reach
   // where they are read, with an error naming them.
+  static constexpr double kMaxSeconds = 9.2e9;  // s, the ticks' reach (just inside int64's 9.22e18 ns)
   static constexpr Duration FromSeconds(double s) {
-    constexpr double kMaxNs = 9.2e18;  // ns, just inside int64's 9.22e18
+    constexpr double kMaxNs = kMaxSeconds * 1e9;  // ns
     const double ns = s * 1e9 + (s >= 0 ? 0.5 : -0.5);
     if (!(ns == ns)) return Duration(0);
     if (ns >= kMaxNs) return Duration(static_cast<int64_t>(kMaxNs));

@@ -9,12 +9,14 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
+#include <span>
+#include <string_view>
 #include <vector>
 
 #include "nav/map/saved_map.h"
 #include "nav/merge/online_mapper.h"
 #include "nav/place/signature_database.h"
+#include "robot/byte_codec.h"
 #include "robot/file_io.h"
 
 namespace {
@@ -56,25 +58,17 @@ const std::vector<Section>& ValidSections() {
     m.picture = {.width = 2, .height = 2, .resolution_m = 0.05, .cells = {0, 255, 200, 255}};
     m.ground_truth_X_WR = std::vector<omnimerge::Pose2>{{0, 0, 0}, {0.7, 0, 0.1}};
     const std::vector<uint8_t> bytes = nav::EncodeMap(m);
+    omnimerge::ByteReader r(bytes);
+    std::span<const uint8_t> header;
+    OM_CHECK(r.GetSpan(16, &header));  // magic, version, section count
     std::vector<Section> out;
-    size_t at = 16;  // magic, version, section count
-    while (at + 12 <= bytes.size()) {
-      uint32_t tag;
-      uint64_t len;
-      std::memcpy(&tag, &bytes[at], 4);
-      std::memcpy(&len, &bytes[at + 4], 8);
-      out.push_back({tag, {bytes.begin() + at + 12, bytes.begin() + at + 12 + len}});
-      at += 12 + len + 4;
-    }
+    uint32_t tag = 0, crc = 0;
+    uint64_t len = 0;
+    std::vector<uint8_t> body;
+    while (r.Get(&tag) && r.Get(&len) && r.GetBytes(len, &body) && r.Get(&crc)) out.push_back({tag, body});
     return out;
   }();
   return sections;
-}
-
-template <typename T>
-void Put(std::vector<uint8_t>& out, T v) {
-  const auto* p = reinterpret_cast<const uint8_t*>(&v);
-  out.insert(out.end(), p, p + sizeof(T));
 }
 
 }  // namespace
@@ -102,16 +96,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   if (in.ConsumeBool()) sections.push_back({in.ConsumeIntegral<uint32_t>(), in.ConsumeBytes<uint8_t>(16)});
 
-  std::vector<uint8_t> bytes = {'O', 'M', 'N', 'I', 'M', 'A', 'P', '\n'};
-  Put<uint32_t>(bytes, in.ConsumeIntegralInRange<int>(0, 7) == 0 ? in.ConsumeIntegral<uint32_t>()
-                                                                 : nav::kMapFormatVersion);
-  Put<uint32_t>(bytes, static_cast<uint32_t>(sections.size()));
+  omnimerge::ByteWriter w;  // the framing of nav/map/saved_map.h
+  for (char c : std::string_view("OMNIMAP\n")) w.Put(static_cast<uint8_t>(c));
+  w.Put<uint32_t>(in.ConsumeIntegralInRange<int>(0, 7) == 0 ? in.ConsumeIntegral<uint32_t>()
+                                                           : nav::kMapFormatVersion);
+  w.Put<uint32_t>(static_cast<uint32_t>(sections.size()));
   for (const Section& s : sections) {
-    Put<uint32_t>(bytes, s.tag);
-    Put<uint64_t>(bytes, s.body.size());
-    bytes.insert(bytes.end(), s.body.begin(), s.body.end());
-    Put<uint32_t>(bytes, omnimerge::Crc32(s.body));
+    w.Put<uint32_t>(s.tag);
+    w.Put<uint64_t>(s.body.size());
+    w.PutBytes(s.body);
+    w.Put<uint32_t>(omnimerge::Crc32(s.body));
   }
+  const std::vector<uint8_t> bytes = w.Take();
 
   auto map = nav::DecodeMap(bytes, "fuzz");
   if (!map.ok()) return 0;

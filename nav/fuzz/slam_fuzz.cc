@@ -4,7 +4,8 @@
 // odometry messages and scans built from arbitrary bytes, as a log, a robot
 // or the simulator would feed it: stamps that repeat, go back or jump, wheel
 // distances of any size (NaN included), one or two lasers, sweeping or not,
-// scans of a box room seen from the integrated pose or ranges of any value.
+// scans of a 6 m x 4 m box room seen from the integrated pose (the tests'
+// analytic room, nav/scan/testing/) or ranges of any value.
 // Whatever comes in, the filter's state must stay finite and its covariance
 // symmetric, and the graph's poses finite. Build and run with `make fuzz`.
 #include <fuzzer/FuzzedDataProvider.h>
@@ -12,36 +13,18 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <limits>
 #include <numbers>
 
+#include "nav/scan/testing/polygon_room.h"
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/pose_graph.h"
 #include "robot/differential_drive.h"
-
-namespace {
 
 using omnimerge::Duration;
 using omnimerge::LaserScan;
 using omnimerge::Odometry;
 using omnimerge::Pose2;
 using omnimerge::Time;
-
-// Range from the laser at X_WL along bearing b to the walls of a 6 m x 4 m
-// box centred on the origin (+inf when the laser is outside it).
-float BoxRange(const Pose2& X_WL, double b) {
-  const double c = std::cos(X_WL.theta + b), s = std::sin(X_WL.theta + b);
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& [n, d] : {std::pair{0, 3.0}, {0, -3.0}, {1, 2.0}, {1, -2.0}}) {
-    const double dir = n == 0 ? c : s, from = n == 0 ? X_WL.x : X_WL.y;
-    if (std::fabs(dir) < 1e-12) continue;
-    const double t = (d - from) / dir;
-    if (t > 0) best = std::min(best, t);
-  }
-  return static_cast<float>(best);
-}
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace nav = omnimerge::nav;
@@ -53,6 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto slam = nav::EkfSlam::Create(options);
   if (!slam.ok()) __builtin_trap();
 
+  static const nav::testing::PolygonRoom kBox = nav::testing::Corridor(6, 4);
   Time t = Time::FromSeconds(100);
   Pose2 X_WB{0.5, 0.2, 0.1};  // the base in the room, integrated from the odometry fed
   Pose2 X_OB;                 // ... and as the odometry says
@@ -93,7 +77,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         s.ranges.resize(in.ConsumeBool() ? 682 : in.ConsumeIntegralInRange<size_t>(1, 700));
         const Pose2 X_WL = X_WB * s.X_BL;
         for (size_t i = 0; i < s.ranges.size(); ++i) {
-          const float r = room ? BoxRange(X_WL, s.BeamAngle(i)) : in.ConsumeFloatingPoint<float>();
+          const float r = room ? static_cast<float>(kBox.Cast({X_WL.x, X_WL.y}, X_WL.theta + s.BeamAngle(i)))
+                               : in.ConsumeFloatingPoint<float>();
           s.ranges[i] = std::isnan(r) || r < 0 || r > s.range_max ? LaserScan::kNoReturn : r;
         }
         slam->AddScan(rear ? "laser_rear" : "laser_front", s);

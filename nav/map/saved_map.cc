@@ -44,13 +44,12 @@ bool GetScan(ByteReader& r, LaserScan* s) {
       !r.Get(&s->range_min) || !r.Get(&s->range_max) || !r.Get(&n) || r.remaining() < size_t{n} * 4) {
     return false;
   }
-  if (!s->X_BL.IsFinite() || !std::isfinite(s->angle_min) || !std::isfinite(s->angle_increment)) return false;
   s->stamp = Time::FromNanoseconds(ns);
   s->ranges.resize(n);
   for (float& v : s->ranges) {
-    if (!r.Get(&v) || std::isnan(v) || v < 0) return false;
+    if (!r.Get(&v)) return false;
   }
-  return true;
+  return ScanContentProblem(*s).empty();
 }
 
 std::vector<uint8_t> EncodeRefs(const SavedMap& m) {
