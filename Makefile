@@ -57,10 +57,11 @@ clean:
 
 # libFuzzer over every <layer>/fuzz/<name>_fuzz.cc (the SCIP and P2OS parsers, the run
 # log and CARMEN readers, the trajectory readers, scan preparation and PSM, the EKF SLAM
-# and pose graph, saved maps, world and hardware files; docs/architecture.md), in build-fuzz/
+# and pose graph, saved maps, world, scenario and hardware files; docs/architecture.md), in build-fuzz/
 # with clang. FUZZ_SECONDS per target (default 120); FUZZ=name runs one.
 # Seeds: <layer>/fuzz/corpus/<name>/; new inputs go to build-fuzz/corpus/<name>/;
-# crashes are written to build-fuzz/ and fail the target.
+# crashes are written to build-fuzz/ and fail the target. MERGE=1 then merges the
+# inputs that reach new coverage into <layer>/fuzz/corpus/<name>/ (make test replays it).
 FUZZ_SECONDS ?= 120
 # Inputs up to 4 KiB from the start (a SLAM stream needs hundreds of bytes to reach its
 # matches); no input may ask for more than 256 MB at once (a count a file cannot hold).
@@ -76,4 +77,6 @@ fuzz:
 	@for f in $(FUZZERS); do layer=$${f%%/*}; name=$$(basename $$f _fuzz.cc); \
 	  mkdir -p build-fuzz/corpus/$$name; seeds=$$layer/fuzz/corpus/$$name; test -d $$seeds || seeds=; \
 	  echo "== $${layer}_fuzz_$$name, $(FUZZ_SECONDS) s"; \
-	  (cd build-fuzz && ./$$layer/$${layer}_fuzz_$$name corpus/$$name $${seeds:+../$$seeds} -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -print_final_stats=1) || exit 1; done
+	  (cd build-fuzz && ./$$layer/$${layer}_fuzz_$$name corpus/$$name $${seeds:+../$$seeds} -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -print_final_stats=1) || exit 1; \
+	  if [ "$(MERGE)" = 1 ]; then mkdir -p $$layer/fuzz/corpus/$$name; \
+	    (cd build-fuzz && ./$$layer/$${layer}_fuzz_$$name -merge=1 $(FUZZ_FLAGS) ../$$layer/fuzz/corpus/$$name corpus/$$name) || exit 1; fi; done

@@ -20,6 +20,11 @@ add_executable(omnimerge omnimerge_main.cc)
 target_link_libraries(omnimerge PRIVATE omnimerge_app)
 set_target_properties(omnimerge PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 
+file(GLOB app_fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cc")
+foreach(f IN LISTS app_fuzzers)
+  omnimerge_fuzz_target(LAYER app SOURCE ${f} LIBS omnimerge_app)
+endforeach()
+
 file(GLOB app_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
 if(app_tests)
   omnimerge_tests(NAME app_test SOURCES ${app_tests} LIBS omnimerge_app)

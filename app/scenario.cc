@@ -21,7 +21,9 @@ Status ScenarioRun::Validate() const {
   if (name.empty()) return InvalidArgument("run needs a name");
   if (name.find('/') != std::string::npos) return InvalidArgument("run name '" + name + "' contains '/'");
   if (!(speed_mps > 0 && speed_mps <= 1.5)) return InvalidArgument("run '" + name + "': speed must be in (0, 1.5] m/s");
-  if (!(duration_s > 0)) return InvalidArgument("run '" + name + "': duration must be positive");
+  if (!(duration_s > 0 && duration_s <= kMaxRunDurationSeconds)) {
+    return InvalidArgument("run '" + name + "': duration must be in (0, 1e6] s");
+  }
   if (tour && !route.empty()) return InvalidArgument("run '" + name + "': give either route or tour: true, not both");
   if (!tour && route.empty()) {
     return InvalidArgument("run '" + name + "': route needs at least one waypoint (or tour: true)");

@@ -21,6 +21,7 @@
 namespace omnimerge::app {
 
 inline constexpr int kScenarioFormatVersion = 1;
+inline constexpr double kMaxRunDurationSeconds = 1e6;  // s of simulated time a run may ask for (11.6 days)
 
 // Where a run starts: exactly one of pose, start (a named start pose of the
 // world) or region (a pose drawn uniformly in that region's free space from
@@ -48,7 +49,7 @@ struct ScenarioRun {
   bool loop_route = false;          // after the last waypoint, drive back to the first
   bool from_nearest = false;        // begin at the waypoint nearest the start (random starts)
   double speed_mps = 0.4;           // m/s cruise speed
-  double duration_s = 600;          // s of simulated time at most
+  double duration_s = 600;          // s of simulated time at most, (0, kMaxRunDurationSeconds]
   std::vector<std::string> preload; // names of earlier runs (or .ommap paths) loaded at start
 
   Status Validate() const;

@@ -6,8 +6,7 @@
 #   and *_main.cc. Every folder holding *_test.cc files gets one GoogleTest
 #   executable (<layer>_<subdir>_test) linked to the layer, registered with CTest.
 #   Headers are included as "<layer>/<path>.h" from the project root.
-#   With OMNIMERGE_FUZZ, every <layer>/fuzz/<name>_fuzz.cc is a libFuzzer
-#   executable <layer>_fuzz_<name> linked to the layer (`make fuzz`, clang).
+#   Every <layer>/fuzz/<name>_fuzz.cc is a fuzz target (omnimerge_fuzz_target).
 
 set(OMNIMERGE_ROOT "${CMAKE_SOURCE_DIR}")
 get_filename_component(OMNIMERGE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
@@ -84,17 +83,61 @@ function(omnimerge_layer)
     string(REPLACE "/" "_" exe "${rel}_test")
     omnimerge_tests(NAME ${exe} SOURCES ${tests} LIBS ${target})
   endforeach()
-  if(OMNIMERGE_FUZZ)
-    file(GLOB fuzzers CONFIGURE_DEPENDS "${dir}/fuzz/*_fuzz.cc")
-    foreach(f IN LISTS fuzzers)
-      get_filename_component(name "${f}" NAME_WE)
-      string(REGEX REPLACE "_fuzz$" "" name "${name}")
-      set(exe ${L_NAME}_fuzz_${name})
-      add_executable(${exe} ${f})
-      target_link_libraries(${exe} PRIVATE ${target})
-      target_compile_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
-      target_link_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
-      set_property(GLOBAL APPEND PROPERTY OMNIMERGE_FUZZ_TARGETS ${exe})
-    endforeach()
-  endif()
+  file(GLOB fuzzers CONFIGURE_DEPENDS "${dir}/fuzz/*_fuzz.cc")
+  foreach(f IN LISTS fuzzers)
+    omnimerge_fuzz_target(LAYER ${L_NAME} SOURCE ${f} LIBS ${target})
+  endforeach()
 endfunction()
+
+# omnimerge_fuzz_target(LAYER <layer> SOURCE <dir>/fuzz/<name>_fuzz.cc LIBS <targets>)
+#   With OMNIMERGE_FUZZ (`make fuzz`, clang): the libFuzzer executable
+#   <layer>_fuzz_<name>. Otherwise: <layer>_fuzz_<name>_replay, the same harness
+#   with robot/fuzz/replay_main.cc, registered with CTest to run every file of
+#   <dir>/fuzz/corpus/<name>/ (label "san" for the layers in
+#   OMNIMERGE_SAN_PREFIXES, so `make test SAN=1` replays them under ASan + UBSan).
+function(omnimerge_fuzz_target)
+  cmake_parse_arguments(F "" "LAYER;SOURCE" "LIBS" ${ARGN})
+  get_filename_component(name "${F_SOURCE}" NAME_WE)
+  string(REGEX REPLACE "_fuzz$" "" name "${name}")
+  get_filename_component(fuzz_dir "${F_SOURCE}" DIRECTORY)
+  set(exe ${F_LAYER}_fuzz_${name})
+  if(OMNIMERGE_FUZZ)
+    add_executable(${exe} ${F_SOURCE})
+    target_link_libraries(${exe} PRIVATE ${F_LIBS})
+    target_compile_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${exe} PRIVATE -fsanitize=fuzzer,address,undefined)
+    set_property(GLOBAL APPEND PROPERTY OMNIMERGE_FUZZ_TARGETS ${exe})
+    return()
+  endif()
+  set(corpus "${fuzz_dir}/corpus/${name}")
+  if(NOT IS_DIRECTORY "${corpus}")
+    message(FATAL_ERROR "fuzz target ${F_SOURCE} has no corpus folder ${corpus} to replay")
+  endif()
+  set(exe ${exe}_replay)
+  add_executable(${exe} ${F_SOURCE} "${OMNIMERGE_ROOT}/robot/fuzz/replay_main.cc")
+  target_link_libraries(${exe} PRIVATE ${F_LIBS})
+  # FuzzedDataProvider.h, libFuzzer's header-only input splitter, from
+  # clang's resource folder (libclang-rt-14-dev), copied alone so that the
+  # rest of that folder (clang's own stddef.h, ...) stays out of GCC's path.
+  target_include_directories(${exe} PRIVATE "${CMAKE_BINARY_DIR}/generated/fuzz_include")
+  add_test(NAME ${exe} COMMAND ${exe} "${corpus}")
+  set(label unit)
+  if(F_LAYER IN_LIST OMNIMERGE_SAN_PREFIXES)
+    set(label san)
+    set(OMNIMERGE_SAN_TARGETS "${OMNIMERGE_SAN_TARGETS};${exe}" CACHE INTERNAL "")
+  endif()
+  set_tests_properties(${exe} PROPERTIES LABELS ${label} TIMEOUT 600)
+endfunction()
+
+# libFuzzer's FuzzedDataProvider.h for the replays (above).
+if(NOT OMNIMERGE_FUZZ)
+  file(GLOB _fdp_candidates /usr/lib/llvm-*/lib/clang/*/include/fuzzer/FuzzedDataProvider.h)
+  list(SORT _fdp_candidates)
+  list(LENGTH _fdp_candidates _fdp_count)
+  if(_fdp_count EQUAL 0)
+    message(FATAL_ERROR "fuzzer/FuzzedDataProvider.h not found under /usr/lib/llvm-*: "
+                        "the fuzz replays need it (apt-get install libclang-rt-14-dev, or `make deps`)")
+  endif()
+  list(GET _fdp_candidates -1 _fdp)
+  configure_file("${_fdp}" "${CMAKE_BINARY_DIR}/generated/fuzz_include/fuzzer/FuzzedDataProvider.h" COPYONLY)
+endif()
