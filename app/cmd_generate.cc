@@ -101,6 +101,9 @@ Status Generate(const GenerateArgs& a) {
     r.duration_s = 2 * len / a.speed_mps + 60;
     s.prepare.push_back(std::move(r));
   }
+  // PrepareMaps checks the scenario as a whole, whose run under test must be
+  // drivable; it is never driven here.
+  s.run = s.prepare.back();
   s.run.name = "unused";
   RunScenarioOptions o;
   o.out_dir = a.out;

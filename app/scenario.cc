@@ -28,6 +28,8 @@ Status ScenarioRun::Validate() const {
   if (!tour && route.empty()) {
     return InvalidArgument("run '" + name + "': route needs at least one waypoint (or tour: true)");
   }
+  // A key left out is never read, so its own check runs here too.
+  if (Status s = start.Validate(); !s.ok()) return InvalidArgument("run '" + name + "': " + s.message());
   return Status::Ok();
 }
 
@@ -36,6 +38,11 @@ Status Scenario::Validate() const {
     return InvalidArgument("scenario format version " + std::to_string(version) +
                            " is not supported (this build reads version " +
                            std::to_string(kScenarioFormatVersion) + ")");
+  }
+  // The runs' own checks, also for a `run` key left out (never read).
+  for (const ScenarioRun& r : prepare) OM_RETURN_IF_ERROR(r.Validate());
+  if (Status s = run.Validate(); !s.ok()) {
+    return InvalidArgument("the run under test (key 'run'): " + s.message());
   }
   std::set<std::string> names;
   auto check_preload = [&](const ScenarioRun& r) -> Status {

@@ -45,6 +45,18 @@ TEST(Scenario, ValuesARunCannotDriveAreErrorsNamingTheLine) {
   EXPECT_NE(nan_pose.status().message().find("test.yaml:5"), std::string::npos) << nan_pose.status().message();
   const auto nan_waypoint = Parse("version: 1\nname: t\nrun:\n  name: a\n  start: {pose: [0, 0, 0]}\n  route: [[1, .inf]]\n");
   ASSERT_FALSE(nan_waypoint.ok());
+  // A file without the run under test, or a run without a start, is an
+  // error saying so (before, it ran and failed looking for region '').
+  for (const char* text : {"", "version: 1\nname: t\n"}) {
+    const auto s = Parse(text);
+    ASSERT_FALSE(s.ok()) << "'" << text << "'";
+    EXPECT_NE(s.status().message().find("the run under test (key 'run'): run needs a name"), std::string::npos)
+        << s.status().message();
+  }
+  const auto no_start = Parse("version: 1\nname: t\nrun:\n  name: a\n  route: [[1, 0]]\n");
+  ASSERT_FALSE(no_start.ok());
+  EXPECT_NE(no_start.status().message().find("start needs exactly one of pose, start or region (got 0)"),
+            std::string::npos) << no_start.status().message();
   // A negative seed is not read as a huge unsigned one.
   const auto negative_seed = Parse(std::string(kRun) + "seed: -1\n");
   ASSERT_FALSE(negative_seed.ok());
