@@ -69,6 +69,7 @@ struct PsmArgs {
   int pairs = 200;
   uint32_t seed = 1;
   bool json = false;
+  bool failures = false;  // list every pair PSM misses (true offset, answer, outcome)
 };
 
 Status RunPsm(const PsmArgs& a) {
@@ -78,8 +79,12 @@ Status RunPsm(const PsmArgs& a) {
   for (const bool combined : {false, true}) {
     std::mt19937 rng(a.seed);
     const nav::PolarScanMatcher psm;
+    // The same matcher with one heading, as the SLAM runs it from its odometry
+    // guess (nav/scan/psm.h, "Orientation hypotheses").
+    const nav::PolarScanMatcher psm_one_heading({.orientation_hypotheses = 1});
     std::vector<double> t_psm, t_icp;
-    int ok = 0, within = 0, icp_within = 0, beams = 0;
+    int ok = 0, within = 0, within_one_heading = 0, icp_within = 0, beams = 0;
+    nlohmann::json missed = nlohmann::json::array();
     for (int k = 0; k < a.pairs; ++k) {
       const auto [ref, cur, X_RC] = nav::testing::RandomScanPair(rng, combined);
       beams = ref.size();
@@ -88,8 +93,24 @@ Status RunPsm(const PsmArgs& a) {
       for (int rep = 0; rep < 3; ++rep) m = psm.Match(ref, cur);
       t_psm.push_back(Ms(t0) / 3);
       ok += m.ok();
-      within += m.ok() && TranslationDistance(m.X_RC, X_RC) < 0.02 &&
-                RotationDistance(m.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      const bool hit = m.ok() && TranslationDistance(m.X_RC, X_RC) < 0.02 &&
+                       RotationDistance(m.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      within += hit;
+      const nav::PsmMatch m1 = psm_one_heading.Match(ref, cur);
+      within_one_heading += m1.ok() && TranslationDistance(m1.X_RC, X_RC) < 0.02 &&
+                            RotationDistance(m1.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      if (a.failures && !hit) {
+        missed.push_back({{"pair", k},
+                          {"true_X_RC", {X_RC.x, X_RC.y, X_RC.theta}},
+                          {"X_RC", {m.X_RC.x, m.X_RC.y, m.X_RC.theta}},
+                          {"error_m", TranslationDistance(m.X_RC, X_RC)},
+                          {"error_deg", RotationDistance(m.X_RC, X_RC) * 180 / std::numbers::pi},
+                          {"outcome", PsmOutcomeName(m.outcome)},
+                          {"why", m.why},
+                          {"iterations", m.iterations},
+                          {"overlap", m.overlap},
+                          {"mean_residual_m", m.mean_residual_m}});
+      }
       // ICP on the same preprocessed points, in base frames.
       Cloud rc;
       for (const Point2& p : ref.Points()) rc.pts.push_back(ref.X_BS * p);
@@ -111,9 +132,11 @@ Status RunPsm(const PsmArgs& a) {
         {"ms_per_match", mp},
         {"success_rate", static_cast<double>(within) / a.pairs},
         {"converged_rate", static_cast<double>(ok) / a.pairs},
+        {"success_rate_one_heading", static_cast<double>(within_one_heading) / a.pairs},
         {"baseline_icp_ms_per_match", mi},
         {"baseline_icp_success_rate", static_cast<double>(icp_within) / a.pairs},
         {"speedup_vs_icp", mi / mp}};
+    if (a.failures) out[std::to_string(beams) + "_beams"]["failures"] = missed;
   }
   std::cout << (a.json ? out.dump(2) : out.dump()) << "\n";
   return Status::Ok();
@@ -207,6 +230,7 @@ void Add(CommandContext& ctx) {
   psm->add_option("--pairs", p->pairs, "simulated scan pairs")->capture_default_str();
   psm->add_option("--seed", p->seed, "seed")->capture_default_str();
   psm->add_flag("--json", p->json, "pretty-print the JSON");
+  psm->add_flag("--failures", p->failures, "list the pairs PSM misses (true offset, answer, outcome)");
   ctx.OnRun(psm, [p] { return RunPsm(*p); });
   auto e = std::make_shared<EkfArgs>();
   CLI::App* ekf = bench->add_subcommand("ekf", "EKF SLAM update time vs a dense textbook update");

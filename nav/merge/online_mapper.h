@@ -48,13 +48,15 @@ struct OnlineMapperOptions {
   bool measure_exhaustive = true;     // time exhaustive PSM at each merge (seed 000 Fig. 12)
   // EKF re-observation; stricter on overlap than the matcher's default, as a
   // wrong re-observation is never undone.
-  PsmOptions psm = {.min_overlap = 0.4};
+  PsmOptions psm = {.min_overlap = 0.4, .orientation_hypotheses = 1};  // from the prediction: one heading
   // PSM validating a place-recognition match, stricter than re-observation:
   // a true revisit lies within 0.5 m of the reference (seed 001), so the
   // match may not move far from the heading-only guess, and most of the two
-  // scans must overlap.
+  // scans must overlap. One heading (psm.h, "Orientation hypotheses"): with
+  // three, 36 merge datasets gave the same merges, misses and false merges
+  // at 1.5x the merge time (docs/BENCHMARKS.md).
   PsmOptions validation_psm = {.min_overlap = 0.5, .max_mean_residual_m = 0.05,
-                               .max_correction_m = 1.0};
+                               .max_correction_m = 1.0, .orientation_hypotheses = 1};
   // A validated match must put the current reference this close to the
   // matched one (seed 001: a true revisit is within 0.5 m; 0.05 m kept for
   // the match's own error). Farther matches may be right geometrically, but

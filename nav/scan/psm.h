@@ -26,6 +26,25 @@
 // on average, the EKF alone too (docs/slam.md, "PSM settling" and the
 // section after it).
 //
+// Orientation hypotheses (an addition to Diosi & Kleeman). From a guess
+// 0.5 m and 20 degrees off, the first orientation search compares range
+// profiles still distorted by the translation error, and its best shift can
+// be a wrong heading that the rest of the descent settles into: of 500 such
+// pairs (`omnimerge bench psm`, seeds 1 and 7) 5-6 ended 11-45 degrees off,
+// every one at 17-40 % overlap, where the correct matches overlap 79 % or
+// more. So a match that fails or overlaps less than `retry_below_overlap`
+// is run again from the first search's other local minima (up to
+// `orientation_hypotheses` - 1, lowest correlation first, each taken as the
+// heading and the descent started with translation), and the answer that is
+// ok with the most bins matched is kept; a good first answer costs nothing
+// more. Measured: 98.8-99.0 % -> 99.8 % of those pairs within 2 cm and 0.5
+// degrees (docs/BENCHMARKS.md, "Orientation hypotheses"). The default is for
+// a match without a guess. Every matcher of the system has one and runs with
+// one heading: the SLAM's from odometry or the filter's prediction
+// (nav/slam/ekf_slam.h: three cost 1.18x on MIT, relations 0.02713 -> 0.02718 m), the
+// validation of a place match from its heading bin (nav/merge/online_mapper.h:
+// the same merges on 36 datasets at 1.5x the time).
+//
 // Covariance. Read as: the least-squares covariance s^2 (J^T W J)^-1 of the
 // final fit, with the exact polar Jacobian of a range at fixed bearing on a
 // surface whose bearing-slope is r' (J_j = [u_j - (r'/r) u_perp_j, -r'],
@@ -66,6 +85,12 @@ struct PsmOptions {
   double max_mean_residual_m = 0.08;    // m, mean |dr| over inliers above which a match is poor
   double max_correction_m = 1.5;        // m, largest allowed move from the initial guess
   double max_correction_rad = 0.8;      // rad
+  // Orientation hypotheses (header): a match that fails or overlaps less
+  // than `retry_below_overlap` is tried again from up to
+  // `orientation_hypotheses` - 1 other headings of the first orientation
+  // search; the answer that is ok with the most bins matched is kept. 1 = off.
+  int orientation_hypotheses = 3;       // headings tried at most
+  double retry_below_overlap = 0.6;     // fraction of the smaller scan's valid bins
   // Covariance.
   double covariance_scale = 4.0;        // inflation of the least-squares covariance
   double min_sigma_xy_m = 0.005;        // m, floor per axis
@@ -91,6 +116,8 @@ struct PsmOptions {
     v("max_mean_residual", max_mean_residual_m, "m");
     v("max_correction", max_correction_m, "m");
     v("max_correction_angle", max_correction_rad, "rad");
+    v("orientation_hypotheses", orientation_hypotheses, "headings");
+    v("retry_below_overlap", retry_below_overlap, "fraction");
     v("covariance_scale", covariance_scale, "factor");
     v("min_sigma_xy", min_sigma_xy_m, "m");
     v("min_sigma_theta", min_sigma_theta_rad, "rad");

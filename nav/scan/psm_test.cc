@@ -222,24 +222,12 @@ struct PairStats {
 };
 
 // Simulated pairs: true offset up to 0.5 m and 20 degrees, identity guess.
-PairStats RunPairs(bool combined, int pairs, uint32_t seed) {
+PairStats RunPairs(bool combined, int pairs, uint32_t seed, const PsmOptions& options = {}) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> U(-1, 1);
-  PolarScanMatcher psm;
+  const PolarScanMatcher psm(options);
   PairStats st;
   for (int k = 0; k < pairs; ++k) {
-    const PolygonRoom room = testing::RandomRoom(rng);
-    const Pose2 X_WR{0.3 * U(rng), 0.3 * U(rng), std::numbers::pi * U(rng)};
-    const double d = 0.5 * std::abs(U(rng)), dir = std::numbers::pi * U(rng);
-    const Pose2 X_RC{d * std::cos(dir), d * std::sin(dir), 20 * kDeg * U(rng)};
-    const Pose2 X_WC = X_WR * X_RC;
-    auto scan_at = [&](const Pose2& X_WB) {
-      const LaserScan f = CastScan(room, X_WB, testing::UrgFront(), rng);
-      if (!combined) return PrepareScan(f).value();
-      const LaserScan r = CastScan(room, X_WB, testing::UrgRear(), rng);
-      return CombineScans({&f, &r}).value();
-    };
-    const PolarScan ref = scan_at(X_WR), cur = scan_at(X_WC);
+    const auto [ref, cur, X_RC] = testing::RandomScanPair(rng, combined);
     const PsmMatch m = psm.Match(ref, cur);
     ++st.n;
     if (!m.ok()) continue;
@@ -265,6 +253,18 @@ TEST(Psm, SimulatedCombinedPairsMatchWithin2cmAndHalfDegree) {
   const PairStats st = RunPairs(true, 30, 12);
   EXPECT_GE(st.within, st.n - 1) << st.ok << " ok of " << st.n;
   EXPECT_GE(st.within_3sigma, st.ok * 9 / 10);
+}
+
+TEST(Psm, OrientationHypothesesRecoverPairsAWrongFirstHeadingLoses) {
+  // 500 pairs up to 0.5 m and 20 degrees apart from an identity guess (the
+  // bench's set, seed 7): one heading misses 6 (98.8 %, below the 99 %
+  // target), all with a wrong heading at 26-40 % overlap; the retries from
+  // the first search's other headings recover 5 of them.
+  const PairStats one = RunPairs(false, 500, 7, {.orientation_hypotheses = 1});
+  const PairStats three = RunPairs(false, 500, 7);
+  EXPECT_GE(three.within, 497) << "of " << three.n;  // 99.4 %: the target with 2 misses to spare
+  EXPECT_GT(three.within, one.within + 2);
+  EXPECT_GE(three.within_3sigma, three.ok * 9 / 10);
 }
 
 TEST(Psm, CorridorCovarianceIsLargeAlongAndSmallAcross) {

@@ -234,7 +234,9 @@ struct EkfSlamOptions {
                                        // (see "Two lasers"); false: processed as it arrives
   WheelNoise odometry;
   ScanPrepOptions prep;
-  PsmOptions psm;
+  // Every match starts from the filter's prediction: one heading (psm.h,
+  // "Orientation hypotheses"; three cost 1.18x on MIT, relations 0.02713 -> 0.02718 m).
+  PsmOptions psm = {.orientation_hypotheses = 1};
   double reference_spacing_m = 0.7;    // m, new reference scan this far from matched ones
   double reference_rotation_rad = 0.9; // rad, ... or turned this much
   double reobserve_radius_m = 2.0;     // m, references this close (within the gate) are re-observed

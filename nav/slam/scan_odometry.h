@@ -185,7 +185,7 @@ namespace omnimerge::nav {
 inline constexpr double kGraphCorridorPriorOdometryBelowM = 0.4;
 
 struct ScanOdometryOptions {
-  PsmOptions psm;
+  PsmOptions psm = {.orientation_hypotheses = 1};  // starts from odometry or the graph: one heading (ekf_slam.h)
   double odometry_rotation_scale = 1.0;   // factor applied to the odometry rotation of a guess
   double corridor_prior_sigma_m = 0.1;    // m, per axis, the prior fused into corridor steps
   double corridor_prior_odometry_below_m = 0;  // m; that prior is the trusted odometry step where it is
