@@ -70,7 +70,11 @@ Result<int64_t> ImportCarmen(const std::string& carmen_path, const std::string& 
 }
 
 Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) return NotFound("no such file '" + path + "'");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return NotFound("no such file '" + path + "'");
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return InvalidArgument("'" + path + "' is not a regular file (a log is read from a file)");
+  }
   if (HasLogMagic(path)) {
     OM_ASSIGN_OR_RETURN(std::unique_ptr<ReplaySource> src, ReplaySource::Open(path));
     return std::unique_ptr<Robot>(std::move(src));
@@ -88,7 +92,6 @@ Result<std::unique_ptr<Robot>> OpenRecordedRun(const std::string& path) {
     OM_RETURN_IF_ERROR(ImportCarmen(path, tmp).status());
     return ReplaySource::Open(tmp);
   }();
-  std::error_code ec;
   std::filesystem::remove(tmp, ec);
   std::filesystem::remove(tmp + ".partial", ec);
   if (!src.ok()) return src.status();

@@ -77,6 +77,20 @@ TEST(OpenRecordedRun, SameNamedLogsEachReplayTheirOwnScansAndLeaveNothing) {
   EXPECT_EQ(Conversions("same_name_run.clf"), before);
 }
 
+// A missing path and one that is not a regular file (a folder, a device)
+// are told apart.
+TEST(OpenRecordedRun, MissingFilesAndFoldersAreNamedForWhatTheyAre) {
+  const auto missing = OpenRecordedRun(testing::TempDir() + "/no_such_log.clf");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  for (const std::string& p : {testing::TempDir(), std::string("/dev/null")}) {
+    const auto r = OpenRecordedRun(p);
+    ASSERT_FALSE(r.ok()) << p;
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << p;
+    EXPECT_NE(r.status().message().find("is not a regular file"), std::string::npos) << r.status().message();
+  }
+}
+
 // Runs at the same time on one log (as `eval relations` started twice): all
 // succeed (they shared one converted file, and one failed its rename).
 TEST(OpenRecordedRun, ConcurrentOpensOfOneLogAllSucceed) {
