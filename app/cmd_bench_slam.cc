@@ -10,6 +10,7 @@
 #include <nanoflann.hpp>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <numeric>
 #include <random>
 
 #include <Eigen/Dense>
@@ -82,7 +83,7 @@ Status RunPsm(const PsmArgs& a) {
     // The same matcher with one heading, as the SLAM runs it from its odometry
     // guess (nav/scan/psm.h, "Orientation hypotheses").
     const nav::PolarScanMatcher psm_one_heading({.orientation_hypotheses = 1});
-    std::vector<double> t_psm, t_icp;
+    std::vector<double> t_psm, t_one_heading, t_icp;
     int ok = 0, within = 0, within_one_heading = 0, icp_within = 0, beams = 0;
     nlohmann::json missed = nlohmann::json::array();
     for (int k = 0; k < a.pairs; ++k) {
@@ -96,7 +97,9 @@ Status RunPsm(const PsmArgs& a) {
       const bool hit = m.ok() && TranslationDistance(m.X_RC, X_RC) < 0.02 &&
                        RotationDistance(m.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
       within += hit;
+      t0 = Clock::now();
       const nav::PsmMatch m1 = psm_one_heading.Match(ref, cur);
+      t_one_heading.push_back(Ms(t0));
       within_one_heading += m1.ok() && TranslationDistance(m1.X_RC, X_RC) < 0.02 &&
                             RotationDistance(m1.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
       if (a.failures && !hit) {
@@ -127,12 +130,16 @@ Status RunPsm(const PsmArgs& a) {
       std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
       return v[v.size() / 2];
     };
+    auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
     const double mp = median(t_psm), mi = median(t_icp);
     out[std::to_string(beams) + "_beams"] = {
         {"ms_per_match", mp},
         {"success_rate", static_cast<double>(within) / a.pairs},
         {"converged_rate", static_cast<double>(ok) / a.pairs},
         {"success_rate_one_heading", static_cast<double>(within_one_heading) / a.pairs},
+        // Means show what the retries of doubtful matches cost (the median does not).
+        {"ms_per_match_mean", mean(t_psm)},
+        {"ms_per_match_mean_one_heading", mean(t_one_heading)},
         {"baseline_icp_ms_per_match", mi},
         {"baseline_icp_success_rate", static_cast<double>(icp_within) / a.pairs},
         {"speedup_vs_icp", mi / mp}};
