@@ -132,7 +132,7 @@ endfunction()
 # libFuzzer's FuzzedDataProvider.h for the replays (above).
 if(NOT OMNIMERGE_FUZZ)
   file(GLOB _fdp_candidates /usr/lib/llvm-*/lib/clang/*/include/fuzzer/FuzzedDataProvider.h)
-  list(SORT _fdp_candidates)
+  list(SORT _fdp_candidates COMPARE NATURAL)  # the newest clang: llvm-15 after llvm-9
   list(LENGTH _fdp_candidates _fdp_count)
   if(_fdp_count EQUAL 0)
     message(FATAL_ERROR "fuzzer/FuzzedDataProvider.h not found under /usr/lib/llvm-*: "

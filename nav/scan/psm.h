@@ -31,8 +31,8 @@
 // profiles still distorted by the translation error, and its best shift can
 // be a wrong heading that the rest of the descent settles into: of 500 such
 // pairs (`omnimerge bench psm`, seeds 1 and 7) 5-6 ended 11-45 degrees off,
-// every one at 17-40 % overlap, where the correct matches overlap 79 % or
-// more. So a match that fails or overlaps less than `retry_below_overlap`
+// all but one (which failed a translation step) at 17-40 % overlap, where
+// the correct matches overlap 79 % or more. So a match that fails or overlaps less than `retry_below_overlap`
 // is run again from the first search's other local minima (up to
 // `orientation_hypotheses` - 1, lowest correlation first, each taken as the
 // heading and the descent started with translation), and the answer that is
@@ -41,9 +41,10 @@
 // degrees (docs/BENCHMARKS.md, "Orientation hypotheses"). The default is for
 // a match without a guess. Every matcher of the system has one and runs with
 // one heading: the SLAM's from odometry or the filter's prediction
-// (nav/slam/ekf_slam.h: three cost 1.18x on MIT, relations 0.02713 -> 0.02718 m), the
-// validation of a place match from its heading bin (nav/merge/online_mapper.h:
-// the same merges on 36 datasets at 1.5x the time).
+// (nav/slam/ekf_slam.h: three cost 1.18x on MIT, relations 0.02713 ->
+// 0.02718 m), the validation of a place match from its heading bin
+// (nav/merge/online_mapper.h: the same merges on 36 datasets at 1.5x the
+// time).
 //
 // Covariance. Read as: the least-squares covariance s^2 (J^T W J)^-1 of the
 // final fit, with the exact polar Jacobian of a range at fixed bearing on a

@@ -72,17 +72,16 @@ int main(int argc, char** argv) {
   for (const fs::path& p : inputs) {
     std::snprintf(g_current, sizeof g_current, "%s", p.c_str());
     std::ifstream in(p, std::ios::binary);
-    const std::vector<char> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in.eof() && in.fail()) {
+    if (!in) {
       std::fprintf(stderr, "fuzz replay: %s: cannot be read\n", p.c_str());
       return 2;
     }
-    // A copy of exactly the input's size, as libFuzzer hands it (ASan then
+    // A buffer of exactly the input's size, as libFuzzer hands it (ASan then
     // sees a read one byte past the end).
-    std::vector<uint8_t> exact(data.begin(), data.end());
-    static uint8_t none = 0;  // a valid pointer for an empty input, as libFuzzer gives
-    LLVMFuzzerTestOneInput(exact.empty() ? &none : exact.data(), exact.size());
-    bytes += exact.size();
+    const std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    static const uint8_t none = 0;  // a valid pointer for an empty input, as libFuzzer gives
+    LLVMFuzzerTestOneInput(data.empty() ? &none : data.data(), data.size());
+    bytes += data.size();
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("fuzz replay: %zu inputs (%zu bytes) in %.2f s, none failed\n", inputs.size(), bytes, s);
