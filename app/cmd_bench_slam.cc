@@ -94,14 +94,16 @@ Status RunPsm(const PsmArgs& a) {
       for (int rep = 0; rep < 3; ++rep) m = psm.Match(ref, cur);
       t_psm.push_back(Ms(t0) / 3);
       ok += m.ok();
-      const bool hit = m.ok() && TranslationDistance(m.X_RC, X_RC) < 0.02 &&
-                       RotationDistance(m.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      // Success: within 2 cm and 0.5 degree of the truth.
+      const auto hits = [&X_RC](const Pose2& X) {
+        return TranslationDistance(X, X_RC) < 0.02 && RotationDistance(X, X_RC) < 0.5 * std::numbers::pi / 180;
+      };
+      const bool hit = m.ok() && hits(m.X_RC);
       within += hit;
       t0 = Clock::now();
       const nav::PsmMatch m1 = psm_one_heading.Match(ref, cur);
       t_one_heading.push_back(Ms(t0));
-      within_one_heading += m1.ok() && TranslationDistance(m1.X_RC, X_RC) < 0.02 &&
-                            RotationDistance(m1.X_RC, X_RC) < 0.5 * std::numbers::pi / 180;
+      within_one_heading += m1.ok() && hits(m1.X_RC);
       if (a.failures && !hit) {
         missed.push_back({{"pair", k},
                           {"true_X_RC", {X_RC.x, X_RC.y, X_RC.theta}},
@@ -123,8 +125,7 @@ Status RunPsm(const PsmArgs& a) {
       Tree tree(2, rc, nanoflann::KDTreeSingleIndexAdaptorParams(10));
       const Pose2 icp = Icp(rc, tree, cc, Pose2::Identity());
       t_icp.push_back(Ms(t0));
-      icp_within += TranslationDistance(icp, X_RC) < 0.02 &&
-                    RotationDistance(icp, X_RC) < 0.5 * std::numbers::pi / 180;
+      icp_within += hits(icp);
     }
     auto median = [](std::vector<double> v) {
       std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());

@@ -16,10 +16,13 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
+
+#include "robot/file_io.h"
+
+using omnimerge::ReadFileBytes;
+using omnimerge::Result;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 
@@ -71,17 +74,16 @@ int main(int argc, char** argv) {
   size_t bytes = 0;
   for (const fs::path& p : inputs) {
     std::snprintf(g_current, sizeof g_current, "%s", p.c_str());
-    std::ifstream in(p, std::ios::binary);
-    if (!in) {
-      std::fprintf(stderr, "fuzz replay: %s: cannot be read\n", p.c_str());
+    const Result<std::vector<uint8_t>> data = ReadFileBytes(p.string());
+    if (!data.ok()) {
+      std::fprintf(stderr, "fuzz replay: %s\n", data.status().message().c_str());
       return 2;
     }
     // A buffer of exactly the input's size, as libFuzzer hands it (ASan then
     // sees a read one byte past the end).
-    const std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     static const uint8_t none = 0;  // a valid pointer for an empty input, as libFuzzer gives
-    LLVMFuzzerTestOneInput(data.empty() ? &none : data.data(), data.size());
-    bytes += data.size();
+    LLVMFuzzerTestOneInput(data->empty() ? &none : data->data(), data->size());
+    bytes += data->size();
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("fuzz replay: %zu inputs (%zu bytes) in %.2f s, none failed\n", inputs.size(), bytes, s);
