@@ -65,6 +65,27 @@ TEST(Cli, ErrorsAreOneLineAndNonZero) {
   }
 }
 
+// --laps drives the waypoints again: from the west end to x = 6 and back to
+// x = 3 (5 + 3 m), then 3 -> 6 -> 3 once more (6 m); --loop alone returns
+// to the first waypoint once. Waypoints count as reached 0.3 m short.
+TEST(Cli, DriveLapsRepeatTheWaypoints) {
+  const auto driven = [](const std::string& flags) {
+    const std::string log = testing::TempDir() + "/laps.oml";
+    Outcome d = Exec("drive --world corridor --start west --waypoints '6,1;3,1' --seconds 300 " + flags +
+                     " --out " + log);
+    EXPECT_EQ(d.code, 0) << d.out;
+    Outcome i = Exec("log info " + log);
+    const size_t at = i.out.find(" m driven");
+    EXPECT_NE(at, std::string::npos) << i.out;
+    return std::stod(i.out.substr(i.out.rfind(' ', at - 1) + 1));
+  };
+  const double one = driven(""), two = driven("--laps 2");
+  EXPECT_NEAR(one, 8.0, 1.0);
+  EXPECT_NEAR(two - one, 6.0, 1.0);
+  EXPECT_NE(Exec("drive --world corridor --start west --waypoints 6,1 --laps 0 --out /tmp/x.oml").out.find("--laps"),
+            std::string::npos);
+}
+
 TEST(Cli, BadYamlNamesFileAndLine) {
   const std::string path = testing::TempDir() + "/bad_robot.yaml";
   FILE* f = fopen(path.c_str(), "w");

@@ -136,6 +136,7 @@ struct DriveArgs {
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
+  int laps = 1;  // times the waypoints are driven
   bool laser_sweep = false;  // each beam where the base is at its time (the URG-04LX's 67 ms sweep)
 };
 
@@ -155,6 +156,9 @@ Status RunDrive(const DriveArgs& a) {
     return InvalidArgument("drive: give exactly one of --waypoints and --script");
   }
   if (!(a.seconds > 0 && a.seconds <= 1e6)) return InvalidArgument("--seconds must be in (0, 1e6]");
+  if (a.laps < 1 || a.laps > 100000 || (a.laps > 1 && a.waypoints.empty())) {
+    return InvalidArgument("--laps: expected 1 to 100000 laps of --waypoints, got " + std::to_string(a.laps));
+  }
   OM_ASSIGN_OR_RETURN(worlds::World world, worlds::LoadWorld(a.world));
   OM_ASSIGN_OR_RETURN(Pose2 start, ParsePose(a.start, world, "--start"));
   const RobotDescription description;
@@ -186,6 +190,8 @@ Status RunDrive(const DriveArgs& a) {
       if (v.size() != 2) return InvalidArgument("--waypoints: expected \"x,y;x,y;...\", got '" + pt + "'");
       route.push_back({v[0], v[1]});
     }
+    const size_t lap = route.size();
+    for (int k = 1; k < a.laps; ++k) route.insert(route.end(), route.begin(), route.begin() + lap);
     driver = std::make_unique<RouteDriver>(route, a.loop, RouteDriverOptions{});
   }
   const Duration control = Duration::FromMilliseconds(100);  // 10 Hz control loop
@@ -377,7 +383,9 @@ void Add(CommandContext& ctx) {
   d->add_option("--world", drive->world, "built-in world name or world file")->capture_default_str();
   d->add_option("--start", drive->start, "X,Y,THETA or a start pose name")->capture_default_str();
   d->add_option("--waypoints", drive->waypoints, "\"x,y;x,y;...\" in W, driven by pure pursuit");
-  d->add_flag("--loop", drive->loop, "loop the waypoints");
+  d->add_flag("--loop", drive->loop, "after the last waypoint, drive back to the first");
+  d->add_option("--laps", drive->laps, "drive the waypoints this many times (until --seconds at most)")
+      ->capture_default_str();
   d->add_option("--script", drive->script, "velocity script YAML: steps: [{duration, linear, angular}]");
   d->add_option("--seconds", drive->seconds, "simulated time limit")->capture_default_str();
   d->add_option("--seed", drive->seed, "scenario seed")->capture_default_str();
