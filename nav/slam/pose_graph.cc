@@ -348,6 +348,7 @@ Result<std::vector<GraphRun>> RunGraph(const PoseGraphInput& in, const PoseGraph
   problem.SetParameterBlockConstant(x[0].data());
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.sparse_linear_algebra_library_type = o.supernodal_cholesky ? ceres::SUITE_SPARSE : ceres::EIGEN_SPARSE;
   so.max_num_iterations = o.max_iterations;
   so.num_threads = 1;
   ceres::Solver::Summary summary;

@@ -144,6 +144,17 @@
 // cores, where the loop searches' matches already fill both, FR079 takes
 // 1.4x the wall time of one run instead of 1.6x; where the solves dominate
 // (the 4050-scan log) 47 -> 34 s (docs/BENCHMARKS.md, "Side by side").
+// The sparse Cholesky of every solve is Eigen's simplicial LDLT (AMD order)
+// unless `supernodal_cholesky`. Reason, measured (docs/BENCHMARKS.md, "The
+// sparse Cholesky"): CHOLMOD's supernodal factorisation runs its copy loops
+// in OpenMP regions of several threads that OMP_NUM_THREADS does not limit,
+// so on 2 cores, with the two runs side by side, much of a solve was threads
+// waking and waiting (FR079 driven three times, 14,373 scans: 106 s in the
+// linear solver, 26 s of system time; Eigen 41 s and 2 s, the same map to
+// 1e-11 m; 1.43x the wall time). The real logs here are too small to tell
+// (within 2 %). Where a graph is far denser (a simulated loop driven 40
+// times: 27,001 nodes, 134,176 loop edges) the supernodal one is faster (73
+// against 92 s in the linear solver; 0.89x the wall time with Eigen).
 // Sequential edges are plain least squares by default (`huber_sigma` = 0):
 // with a Huber loss there, consistent wrong loop edges could break the chain
 // instead of showing up as outliers.
@@ -244,6 +255,8 @@ struct PoseGraphOptions {
   bool compare_ungated = true;         // the graph run ungated too whenever there are loop observations
   double still_merge_m = 0.01;         // m; a scan whose matched steps and odometry since its graph node both
   double still_merge_rad = 0.01;       // rad; move less than these joins that node (0 = a node per scan)
+  bool supernodal_cholesky = false;    // the solves' sparse Cholesky: CHOLMOD's supernodal one (true) or
+                                       // Eigen's simplicial LDLT (false); see "The sparse Cholesky" above
 
   Status Validate() const;
   template <typename V>
@@ -288,6 +301,7 @@ struct PoseGraphOptions {
     v("compare_ungated", compare_ungated, "bool");
     v("still_merge", still_merge_m, "m");
     v("still_merge_rotation", still_merge_rad, "rad");
+    v("supernodal_cholesky", supernodal_cholesky, "bool");
   }
 };
 

@@ -331,6 +331,26 @@ TEST(PoseGraph, TheResultDoesNotDependOnTheThreadCount) {
   }
 }
 
+// The two sparse Cholesky factorisations solve the same normal equations:
+// they differ in rounding only, so the same loops are kept and every pose
+// agrees to far below a millimetre (on the real logs: 1e-11 m).
+TEST(PoseGraph, SupernodalAndSimplicialCholeskyGiveTheSameMap) {
+  const RingRun r = MakeRing(3);
+  PoseGraphOptions simplicial, supernodal;
+  supernodal.supernodal_cholesky = true;
+  auto a = OptimizeGraph(r.input, simplicial);
+  auto b = OptimizeGraph(r.input, supernodal);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_GE(a->place_loops + a->loop_edges, 2) << "the run must have searched and found loops";
+  EXPECT_EQ(a->loop_edges, b->loop_edges);
+  EXPECT_EQ(a->place_loops, b->place_loops);
+  ASSERT_EQ(a->poses.size(), b->poses.size());
+  for (size_t k = 0; k < a->poses.size(); ++k) {
+    ASSERT_LT(TranslationDistance(a->poses[k].pose, b->poses[k].pose), 1e-6) << k;
+    ASSERT_LT(std::abs(a->poses[k].pose.theta - b->poses[k].pose.theta), 1e-7) << k;
+  }
+}
+
 TEST(PoseGraph, RejectsInvalidInput) {
   PoseGraphInput in;
   EXPECT_FALSE(OptimizeGraph(in, PoseGraphOptions{}).ok());  // no nodes
