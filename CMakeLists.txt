@@ -31,6 +31,15 @@ endif()
 
 # libFuzzer targets, <layer>/fuzz/*_fuzz.cc (`make fuzz`; clang only).
 option(OMNIMERGE_FUZZ "Build the libFuzzer targets in <layer>/fuzz (needs clang)" OFF)
+# Under ASan, Eigen allocates its own aligned blocks (malloc + offset) where
+# it otherwise calls malloc directly, but the Debian Ceres library was built
+# without ASan and frees Eigen's sparse matrices with plain free: ASan stops at
+# the bad free (Ceres's Eigen sparse Cholesky, nav/slam/pose_graph.h). ASan's
+# malloc aligns to 16 bytes like glibc's, Eigen's default alignment here, so
+# Eigen may call it directly too, as it does in the plain build.
+if(OMNIMERGE_SANITIZE OR OMNIMERGE_FUZZ)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 
 enable_testing()
 find_package(GTest REQUIRED)
