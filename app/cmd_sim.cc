@@ -190,8 +190,8 @@ Status RunDrive(const DriveArgs& a) {
       if (v.size() != 2) return InvalidArgument("--waypoints: expected \"x,y;x,y;...\", got '" + pt + "'");
       route.push_back({v[0], v[1]});
     }
-    const size_t lap = route.size();
-    for (int k = 1; k < a.laps; ++k) route.insert(route.end(), route.begin(), route.begin() + lap);
+    const std::vector<Point2> lap = route;
+    for (int k = 1; k < a.laps; ++k) route.insert(route.end(), lap.begin(), lap.end());
     driver = std::make_unique<RouteDriver>(route, a.loop, RouteDriverOptions{});
   }
   const Duration control = Duration::FromMilliseconds(100);  // 10 Hz control loop
