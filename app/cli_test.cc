@@ -65,6 +65,37 @@ TEST(Cli, ErrorsAreOneLineAndNonZero) {
   }
 }
 
+// --graph-options: a YAML file of PoseGraphOptions reaches the graph (one
+// round: no loop search, where the defaults try 967 pairs on this log); a
+// misspelt key, a value the options refuse and the ekf back end (no graph)
+// are errors naming the file, line and key, before any scan is read.
+TEST(Cli, SlamGraphOptionsFileReachesTheGraphAndBadOnesAreNamed) {
+  const std::string log = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
+  const auto write = [](const std::string& name, const std::string& text) {
+    const std::string path = testing::TempDir() + "/" + name;
+    FILE* f = fopen(path.c_str(), "w");
+    fputs(text.c_str(), f);
+    fclose(f);
+    return path;
+  };
+  const std::string dir = testing::TempDir() + "/cli_graph_options";
+  Outcome r = Exec("slam --log " + log + " --out " + dir + " --graph-options " +
+                   write("one_round.yaml", "rounds: 1\nsupernodal_cholesky: true\n"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json g = ReadResult(dir).at("graph");
+  EXPECT_EQ(g.at("loop_candidates").get<int>(), 0);
+  EXPECT_GT(g.at("step_edges").get<int>(), 200);
+  const std::string typo = write("typo.yaml", "rounds: 2\nsupernodal_cholesk: true\n");
+  Outcome t = Exec("slam --log " + log + " --out " + dir + " --graph-options " + typo);
+  EXPECT_NE(t.code, 0);
+  EXPECT_NE(t.out.find(typo + ":2:1: unknown key 'supernodal_cholesk'"), std::string::npos) << t.out;
+  const std::string zero = write("zero.yaml", "rounds: 0\n");
+  Outcome zs = Exec("slam --log " + log + " --out " + dir + " --graph-options " + zero);
+  EXPECT_NE(zs.out.find(zero + ":1:1: pose graph: strides, gaps, rounds"), std::string::npos) << zs.out;
+  Outcome e = Exec("slam --backend ekf --log " + log + " --out " + dir + " --graph-options " + zero);
+  EXPECT_NE(e.out.find("--graph-options: the ekf back end runs no pose graph"), std::string::npos) << e.out;
+}
+
 // --laps drives the waypoints again: from the west end to x = 6 and back to
 // x = 3 (5 + 3 m), then 3 -> 6 -> 3 once more (6 m); --loop alone returns
 // to the first waypoint once. Waypoints count as reached 0.3 m short.

@@ -20,6 +20,7 @@
 
 #include "app/command.h"
 #include "app/log_tools.h"
+#include "config/yaml_loader.h"
 #include "nav/slam/ekf_slam.h"
 #include "nav/slam/map_consistency.h"
 #include "nav/slam/pose_graph.h"
@@ -38,6 +39,7 @@ struct SlamArgs {
   bool json = false;
   double max_range_m = 30.0;
   std::string lasers = "laser_front,laser_rear";  // sensor ids, the first the pair's frame
+  std::string graph_options;  // YAML file of nav::PoseGraphOptions (its Fields() keys), empty = the defaults
 };
 
 struct SlamRun {
@@ -114,6 +116,12 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   if (a.backend != "ekf" && a.backend != "graph" && a.backend != "scan") {
     return InvalidArgument("--backend must be ekf, graph or scan, got '" + a.backend + "'");
   }
+  // Read before the run, so that a bad file fails at once, not after the EKF.
+  nav::PoseGraphOptions go;
+  if (!a.graph_options.empty()) {
+    if (a.backend == "ekf") return InvalidArgument("--graph-options: the ekf back end runs no pose graph");
+    OM_ASSIGN_OR_RETURN(go, config::LoadYamlFile<nav::PoseGraphOptions>(a.graph_options));
+  }
   // Recorded runs (CARMEN logs above all) have odometry that can be stale or
   // jump: the scan-matched step is the prediction (docs/slam.md).
   nav::EkfSlamOptions o = nav::LaserLogSlamOptions(/*for_pose_graph=*/a.backend != "ekf");
@@ -177,7 +185,6 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   if (a.backend != "ekf") {
     // "scan": the scan-matched steps chained (no observations, no loops): the
     // scan-matching-only baseline of the relations benchmark.
-    nav::PoseGraphOptions go;
     if (a.backend == "scan") {
       go.observation_edges = false;
       go.max_candidates = 0;
@@ -436,6 +443,9 @@ void AddRunOptions(CLI::App* cmd, SlamArgs& a, const std::string& json_help) {
                   "sensor ids, comma-separated: two are combined where both are in the log (the pair in the "
                   "first one's frame), one is used alone")
       ->capture_default_str();
+  cmd->add_option("--graph-options", a.graph_options,
+                  "YAML file of pose-graph options (PoseGraphOptions in nav/slam/pose_graph.h; keys left out keep "
+                  "their defaults)");
   cmd->add_flag("--json", a.json, json_help);
 }
 
