@@ -82,7 +82,9 @@ TEST(Cli, SlamGraphOptionsFileReachesTheGraphAndBadOnesAreNamed) {
   Outcome r = Exec("slam --log " + log + " --out " + dir + " --graph-options " +
                    write("one_round.yaml", "rounds: 1\nsupernodal_cholesky: true\n"));
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json g = ReadResult(dir).at("graph");
+  const nlohmann::json result = ReadResult(dir);
+  EXPECT_NE(result.at("graph_options").get<std::string>().find("one_round.yaml"), std::string::npos);
+  const nlohmann::json& g = result.at("graph");
   EXPECT_EQ(g.at("loop_candidates").get<int>(), 0);
   EXPECT_GT(g.at("step_edges").get<int>(), 200);
   const std::string typo = write("typo.yaml", "rounds: 2\nsupernodal_cholesk: true\n");

@@ -182,6 +182,7 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"place_closures", st.place_closures},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
+  if (!a.graph_options.empty()) run.info["graph_options"] = a.graph_options;
   if (a.backend != "ekf") {
     // "scan": the scan-matched steps chained (no observations, no loops): the
     // scan-matching-only baseline of the relations benchmark.
