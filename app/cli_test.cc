@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/exec_for_tests.h"
+#include "robot/file_io.h"
 #include "robot/log_format.h"
 
 namespace {
@@ -26,6 +27,13 @@ Outcome Exec(const std::string& args) { return omnimerge::app::testing::Exec(std
 nlohmann::json ReadResult(const std::string& dir) {
   std::ifstream in(dir + "/result.json");
   return nlohmann::json::parse(in);
+}
+
+// Writes `text` to TempDir()/name; the path.
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const std::string path = testing::TempDir() + "/" + name;
+  EXPECT_TRUE(omnimerge::WriteFileAtomically(path, text).ok()) << path;
+  return path;
 }
 
 TEST(Cli, VersionAndHelp) {
@@ -71,27 +79,20 @@ TEST(Cli, ErrorsAreOneLineAndNonZero) {
 // are errors naming the file, line and key, before any scan is read.
 TEST(Cli, SlamGraphOptionsFileReachesTheGraphAndBadOnesAreNamed) {
   const std::string log = std::string(OMNIMERGE_SHARED_DIR) + "/data/laser/urg04lx-demo.carmen.log";
-  const auto write = [](const std::string& name, const std::string& text) {
-    const std::string path = testing::TempDir() + "/" + name;
-    FILE* f = fopen(path.c_str(), "w");
-    fputs(text.c_str(), f);
-    fclose(f);
-    return path;
-  };
   const std::string dir = testing::TempDir() + "/cli_graph_options";
   Outcome r = Exec("slam --log " + log + " --out " + dir + " --graph-options " +
-                   write("one_round.yaml", "rounds: 1\nsupernodal_cholesky: true\n"));
+                   WriteTemp("one_round.yaml", "rounds: 1\nsupernodal_cholesky: true\n"));
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json result = ReadResult(dir);
   EXPECT_NE(result.at("graph_options").get<std::string>().find("one_round.yaml"), std::string::npos);
   const nlohmann::json& g = result.at("graph");
   EXPECT_EQ(g.at("loop_candidates").get<int>(), 0);
   EXPECT_GT(g.at("step_edges").get<int>(), 200);
-  const std::string typo = write("typo.yaml", "rounds: 2\nsupernodal_cholesk: true\n");
+  const std::string typo = WriteTemp("typo.yaml", "rounds: 2\nsupernodal_cholesk: true\n");
   Outcome t = Exec("slam --log " + log + " --out " + dir + " --graph-options " + typo);
   EXPECT_NE(t.code, 0);
   EXPECT_NE(t.out.find(typo + ":2:1: unknown key 'supernodal_cholesk'"), std::string::npos) << t.out;
-  const std::string zero = write("zero.yaml", "rounds: 0\n");
+  const std::string zero = WriteTemp("zero.yaml", "rounds: 0\n");
   Outcome zs = Exec("slam --log " + log + " --out " + dir + " --graph-options " + zero);
   EXPECT_NE(zs.out.find(zero + ":1:1: pose graph: strides, gaps, rounds"), std::string::npos) << zs.out;
   Outcome e = Exec("slam --backend ekf --log " + log + " --out " + dir + " --graph-options " + zero);
@@ -115,15 +116,13 @@ TEST(Cli, DriveLapsRepeatTheWaypoints) {
   const double one = driven(""), two = driven("--laps 2");
   EXPECT_NEAR(one, 8.0, 1.0);
   EXPECT_NEAR(two - one, 6.0, 1.0);
-  EXPECT_NE(Exec("drive --world corridor --start west --waypoints 6,1 --laps 0 --out /tmp/x.oml").out.find("--laps"),
-            std::string::npos);
+  const Outcome zero = Exec("drive --world corridor --start west --waypoints 6,1 --laps 0 --out " +
+                            testing::TempDir() + "/x.oml");
+  EXPECT_NE(zero.out.find("--laps"), std::string::npos);
 }
 
 TEST(Cli, BadYamlNamesFileAndLine) {
-  const std::string path = testing::TempDir() + "/bad_robot.yaml";
-  FILE* f = fopen(path.c_str(), "w");
-  fputs("name: x\nbase:\n  wheels: 2\n", f);
-  fclose(f);
+  const std::string path = WriteTemp("bad_robot.yaml", "name: x\nbase:\n  wheels: 2\n");
   Outcome r = Exec("robot show --config " + path);
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find(path + ":3:"), std::string::npos) << r.out;

@@ -32,12 +32,12 @@
 // be a wrong heading that the rest of the descent settles into: of 500 such
 // pairs (`omnimerge bench psm`, seeds 1 and 7) 5-6 ended 11-45 degrees off,
 // all but one (which failed a translation step) at 17-40 % overlap, where
-// the correct matches overlap 79 % or more. So a match that fails or overlaps less than `retry_below_overlap`
-// is run again from the first search's other local minima (up to
-// `orientation_hypotheses` - 1, lowest correlation first, each taken as the
-// heading and the descent started with translation), and the answer that is
-// ok with the most bins matched is kept; a good first answer costs nothing
-// more. Measured: 98.8-99.0 % -> 99.8 % of those pairs within 2 cm and 0.5
+// the correct matches overlap 79 % or more. So a match that fails or
+// overlaps less than `retry_below_overlap` is run again from the first
+// search's other local minima (up to `orientation_hypotheses` - 1, lowest
+// correlation first, each taken as the heading and the descent started with
+// translation), and the answer that is ok with the most bins matched is
+// kept; a good first answer costs nothing more. Measured: 98.8-99.0 % -> 99.8 % of those pairs within 2 cm and 0.5
 // degrees (docs/BENCHMARKS.md, "Orientation hypotheses"). The default is for
 // a match without a guess. Every matcher of the system has one and runs with
 // one heading: the SLAM's from odometry or the filter's prediction
