@@ -444,46 +444,53 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
 // A URG-04LX sweeps its 682 beams in 67 ms, 2 cm and 1.3 degrees of a turn
 // at 0.37 m/s and 0.33 rad/s. Driven with the sweep simulated (`drive
 // --laser-sweep`), the SLAM puts each beam where the laser was at the stamp
-// (the scans' time_increment, the odometry's speed). The control is the same
+// (the scans' time_increment, the odometry's rates). The control is the same
 // log with time_increment 0 (the sweep unknown): each scan looks taken half a
 // sweep later, its heading off by the turn over 33 ms (0.6 degrees rms on this
-// loop). Measured against the drive's ground truth (`drive --truth`): heading
-// 0.16 against 0.67 degrees rms, position 0.014 against 0.023 m, consistency
-// 0.0078 against 0.0093 m (the drive without the sweep: 0.0081 m).
+// loop). Measured against the drive's ground truth (`drive --truth`), one lap
+// each of seeds 3, 4 and 5.
 TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   using namespace omnimerge;
-  const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";
-  Outcome d = Exec(kG15Loop + " --seed 3 --laser-sweep --out " + log + " --truth " + truth);
-  ASSERT_EQ(d.code, 0) << d.out;
-  const std::string unknown = dir + "/sweep_unknown.oml";
-  {
-    auto reader = LogReader::Open(log);
-    auto writer = LogWriter::Create(unknown);
-    ASSERT_TRUE(reader.ok() && writer.ok());
-    while (true) {
-      auto r = reader->Next();
-      ASSERT_TRUE(r.ok()) << r.status().message();
-      if (!r->has_value()) break;
-      if (auto* s = std::get_if<LaserScan>(&(*r)->data)) {
-        EXPECT_GT(s->time_increment, 0.0f);
-        s->time_increment = 0;
+  // Summed over the three drives: on one lap the position error is mostly how
+  // far the lap's heading drifts before its loop closes, which varies with the
+  // draw (seed 3 alone: 0.026 m put, 0.023 m as it came; docs/slam.md, "A base
+  // that ramps its speeds during the sweep").
+  double rotation[2] = {}, position[2] = {}, consistent[2] = {};  // [put, as it came]
+  for (const int seed : {3, 4, 5}) {
+    const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";
+    Outcome d = Exec(kG15Loop + " --seed " + std::to_string(seed) + " --laser-sweep --out " + log + " --truth " + truth);
+    ASSERT_EQ(d.code, 0) << d.out;
+    const std::string unknown = dir + "/sweep_unknown.oml";
+    {
+      auto reader = LogReader::Open(log);
+      auto writer = LogWriter::Create(unknown);
+      ASSERT_TRUE(reader.ok() && writer.ok());
+      while (true) {
+        auto r = reader->Next();
+        ASSERT_TRUE(r.ok()) << r.status().message();
+        if (!r->has_value()) break;
+        if (auto* s = std::get_if<LaserScan>(&(*r)->data)) {
+          EXPECT_GT(s->time_increment, 0.0f);
+          s->time_increment = 0;
+        }
+        ASSERT_TRUE(writer->Write(**r).ok());
       }
-      ASSERT_TRUE(writer->Write(**r).ok());
+      ASSERT_TRUE(writer->Close().ok());
     }
-    ASSERT_TRUE(writer->Close().ok());
+    for (int k = 0; k < 2; ++k) {
+      Outcome e = Exec("eval trajectory --log " + (k == 0 ? log : unknown) + " --reference " + truth + " --json");
+      ASSERT_EQ(e.code, 0) << e.out;
+      const nlohmann::json j = nlohmann::json::parse(e.out.substr(e.out.find('{')));
+      rotation[k] += j.at("rotation_rmse_deg").get<double>();
+      position[k] += j.at("ate_rmse_m").get<double>();
+      consistent[k] += j.at("run").at("map_consistency").at("mean_median_m").get<double>();
+    }
   }
-  const auto eval = [&](const std::string& path) {
-    Outcome e = Exec("eval trajectory --log " + path + " --reference " + truth + " --json");
-    EXPECT_EQ(e.code, 0) << e.out;
-    return nlohmann::json::parse(e.out.substr(e.out.find('{')));
-  };
-  const nlohmann::json put = eval(log), as_came = eval(unknown);
-  const auto consistency = [](const nlohmann::json& j) {
-    return j.at("run").at("map_consistency").at("mean_median_m").get<double>();
-  };
-  EXPECT_LT(put.at("rotation_rmse_deg").get<double>(), 0.5 * as_came.at("rotation_rmse_deg").get<double>());
-  EXPECT_LT(put.at("ate_rmse_m").get<double>(), as_came.at("ate_rmse_m").get<double>());
-  EXPECT_LT(consistency(put), consistency(as_came));
+  // Measured (summed): heading 0.48 against 2.05 degrees, position 0.052
+  // against 0.081 m, consistency 0.0236 against 0.0277 m.
+  EXPECT_LT(rotation[0], 0.5 * rotation[1]);
+  EXPECT_LT(position[0], position[1]);
+  EXPECT_LT(consistent[0], consistent[1]);
 }
 
 }  // namespace

@@ -58,12 +58,14 @@ void BM_PrepareScan(benchmark::State& state) {
   const testing::PolygonRoom room = testing::RandomRoom(rng);
   testing::LaserModel laser = testing::UrgFront();
   laser.time_increment = 0.1 / 1024;
-  const ScanMotion motion{Pose2::Identity(), 0.5, 1.0};
+  // 0: the scan as it came; 1: put on an arc; 2: put along a ramp of its rates.
+  const ScanMotion arc{Pose2::Identity(), 0.5, 1.0}, ramp{Pose2::Identity(), 0.4, 0.8, 3.0, 6.0};
+  const ScanMotion& motion = state.range(0) == 2 ? ramp : arc;
   const LaserScan scan = testing::CastScan(room, {0.1, -0.2, 0.4}, laser, rng, motion);
   const ScanMotion used = state.range(0) != 0 ? motion : ScanMotion{};
   for (auto _ : state) benchmark::DoNotOptimize(PrepareScan(scan, {}, used));
 }
-BENCHMARK(BM_PrepareScan)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PrepareScan)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace omnimerge::nav

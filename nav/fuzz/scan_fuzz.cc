@@ -54,7 +54,9 @@ omnimerge::nav::ScanMotion TakeMotion(FuzzedDataProvider& in) {
   if (!in.ConsumeBool()) return {};
   return {.X_BB0 = TakePose(in),
           .speed_mps = in.ConsumeFloatingPoint<float>(),
-          .turn_radps = in.ConsumeFloatingPoint<float>()};
+          .turn_radps = in.ConsumeFloatingPoint<float>(),
+          .accel_mps2 = in.ConsumeFloatingPoint<float>(),
+          .turn_accel_radps2 = in.ConsumeFloatingPoint<float>()};
 }
 
 void CheckPolar(const omnimerge::nav::PolarScan& p) {

@@ -309,24 +309,30 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
   if (!motion.Finite()) return InvalidArgument("scan motion is not finite");
   s.X_BS = Moves(motion.X_BB0) ? motion.X_BB0 * scan.X_BL : scan.X_BL;
   const double sweep = scan.BeamTime(scan.ranges.size() - 1);
-  if (!(sweep > 0) || !Moves(MidHeadingStep(motion.speed_mps * sweep, motion.turn_radps * sweep))) return s;
+  ScanMotion during = motion;  // the base during the sweep, from its stamp
+  during.X_BB0 = Pose2::Identity();
+  if (!(sweep > 0) || (!Moves(during.X_BBt(sweep)) && !Moves(during.X_BBt(0.5 * sweep)))) return s;
   // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p, with
-  // X_B0Bt = (R(w t), v t (cos(w t / 2), sin(w t / 2))): rotation R(w t),
-  // translation R_L^T (p_t + R(w t) t_L - t_L). The angles step by a fixed
-  // w dt per beam, so their cosines and sines are stepped by rotation.
+  // X_B0Bt = (R(theta_i), p_i): rotation R(theta_i), translation
+  // R_L^T (p_i + R(theta_i) t_L - t_L). From beam i to i + 1 the heading
+  // turns by delta_i = w dt + alpha dt^2 (i + 1/2) (exact for a turn rate
+  // changing at the constant rate alpha), and the base moves v_i dt along the
+  // heading half way through the turn, v_i its speed half way between the two
+  // beams. delta_i steps by alpha dt^2 per beam, so the cosines and sines of
+  // theta_i, delta_i and delta_i / 2 are all stepped by rotation.
   const int m = s.size();
   std::vector<float> xs(m), ys(m), us(m);
-  const double dt = scan.time_increment, v = motion.speed_mps;
+  const double dt = scan.time_increment;
   const double cl = std::cos(scan.X_BL.theta), sl = std::sin(scan.X_BL.theta);
   const double tx = scan.X_BL.x, ty = scan.X_BL.y;
-  const double cd = std::cos(motion.turn_radps * dt), sd = std::sin(motion.turn_radps * dt);
-  const double chd = std::cos(0.5 * motion.turn_radps * dt), shd = std::sin(0.5 * motion.turn_radps * dt);
-  double c = 1, sn = 0, ch = 1, sh = 0;  // of w t_i and w t_i / 2
+  const double d0 = (motion.turn_radps + 0.5 * motion.turn_accel_radps2 * dt) * dt, dd = motion.turn_accel_radps2 * dt * dt;
+  const double cdd = std::cos(dd), sdd = std::sin(dd), chdd = std::cos(0.5 * dd), shdd = std::sin(0.5 * dd);
+  double cd = std::cos(d0), sd = std::sin(d0), chd = std::cos(0.5 * d0), shd = std::sin(0.5 * d0);  // of delta_i, delta_i / 2
+  double c = 1, sn = 0, px = 0, py = 0;  // of theta_i; p_i
   const float inv_inc = static_cast<float>(1.0 / s.angle_increment), a0 = static_cast<float>(s.angle_min);
   for (int i = 0; i < m; ++i) {
-    const double d = v * dt * i;
-    const double bx = d * ch + c * tx - sn * ty - tx, by = d * sh + sn * tx + c * ty - ty;  // in B0
-    const double ox = cl * bx + sl * by, oy = -sl * bx + cl * by;                          // in L
+    const double bx = px + c * tx - sn * ty - tx, by = py + sn * tx + c * ty - ty;  // in B0
+    const double ox = cl * bx + sl * by, oy = -sl * bx + cl * by;                  // in L
     const double lx = s.range[i] * s.cos_b[i], ly = s.range[i] * s.sin_b[i];
     const double x = ox + c * lx - sn * ly, y = oy + sn * lx + c * ly;
     xs[i] = static_cast<float>(x);
@@ -334,9 +340,14 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
     float u = (FastAtan2(ys[i], xs[i]) - a0) * inv_inc;
     if (s.full_circle) u -= static_cast<float>(m) * std::floor(u / static_cast<float>(m));
     us[i] = u;
+    const double step = (motion.speed_mps + motion.accel_mps2 * dt * (i + 0.5)) * dt;
+    px += step * (c * chd - sn * shd);
+    py += step * (sn * chd + c * shd);
     const double c2 = c * cd - sn * sd, s2 = sn * cd + c * sd;
-    const double ch2 = ch * chd - sh * shd, sh2 = sh * chd + ch * shd;
-    c = c2, sn = s2, ch = ch2, sh = sh2;
+    c = c2, sn = s2;
+    const double cd2 = cd * cdd - sd * sdd, sd2 = sd * cdd + cd * sdd;
+    const double chd2 = chd * chdd - shd * shdd, shd2 = shd * chdd + chd * shdd;
+    cd = cd2, sd = sd2, chd = chd2, shd = shd2;
   }
   PolarScan out = s;
   SamplePoints(s, xs, ys, us, s, &out.range, nullptr);
@@ -349,9 +360,27 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
 
 }  // namespace
 
-Pose2 ScanMotion::X_BBt(double t_s) const { return X_BB0 * MidHeadingStep(speed_mps * t_s, turn_radps * t_s); }
+Pose2 ScanMotion::X_BBt(double t_s) const {
+  if (accel_mps2 == 0 && turn_accel_radps2 == 0) return X_BB0 * MidHeadingStep(speed_mps * t_s, turn_radps * t_s);
+  // Changing rates: in 64 steps, each moving along the heading half way
+  // through its turn (the heading itself is exact).
+  constexpr int kSteps = 64;
+  const double h = t_s / kSteps;
+  double x = 0, y = 0;
+  for (int k = 0; k < kSteps; ++k) {
+    const double t = (k + 0.5) * h;
+    const double heading = turn_radps * t + 0.5 * turn_accel_radps2 * t * t;
+    const double step = (speed_mps + accel_mps2 * t) * h;
+    x += step * std::cos(heading);
+    y += step * std::sin(heading);
+  }
+  return X_BB0 * Pose2{x, y, turn_radps * t_s + 0.5 * turn_accel_radps2 * t_s * t_s};
+}
 
-bool ScanMotion::Finite() const { return X_BB0.IsFinite() && std::isfinite(speed_mps) && std::isfinite(turn_radps); }
+bool ScanMotion::Finite() const {
+  return X_BB0.IsFinite() && std::isfinite(speed_mps) && std::isfinite(turn_radps) && std::isfinite(accel_mps2) &&
+         std::isfinite(turn_accel_radps2);
+}
 
 Result<PolarScan> PrepareScan(const LaserScan& scan, const ScanPrepOptions& options, const ScanMotion& motion) {
   OM_RETURN_IF_ERROR(options.Validate());

@@ -67,12 +67,16 @@ struct PolarScan {
 // frame B other than the one at its stamp (the base at its first beam, B0),
 // and for a laser that sweeps (LaserScan::time_increment > 0: beam i taken
 // at stamp + i * time_increment) to have each beam put where it was taken.
-// The base is read as moving on an arc at constant speed and turn rate over
-// the sweep (a URG-04LX sweeps 240 degrees in 67 ms).
+// The base is read as moving forward and turning with a speed and a turn rate
+// that change at constant rates over the sweep (a URG-04LX sweeps 240 degrees
+// in 67 ms; a base ramping its turn rate at 3.5 rad/s^2 changes it by 0.23
+// rad/s meanwhile); with both rates of change 0, on an arc.
 struct ScanMotion {
-  Pose2 X_BB0;              // the base at the scan's stamp in the frame B the scan is wanted in
-  double speed_mps = 0;     // m/s, the base's forward speed during the sweep
-  double turn_radps = 0;    // rad/s, its turn rate (counter-clockwise)
+  Pose2 X_BB0;                    // the base at the scan's stamp in the frame B the scan is wanted in
+  double speed_mps = 0;           // m/s, the base's forward speed at the stamp
+  double turn_radps = 0;          // rad/s, its turn rate at the stamp (counter-clockwise)
+  double accel_mps2 = 0;          // m/s^2, the speed's rate of change over the sweep
+  double turn_accel_radps2 = 0;   // rad/s^2, the turn rate's
 
   // The base at t_s after the stamp, in B.
   Pose2 X_BBt(double t_s) const;

@@ -132,6 +132,46 @@ TEST(PrepareScan, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   }
 }
 
+// A base ramping its speeds during the sweep (0.2 -> 0.6 m/s, 0 -> 1.2
+// rad/s): with the rates' change, each beam is put where the laser was; read
+// at the mean rates over the sweep, the beams of its start and end are off.
+TEST(PrepareScan, ASweepOfABaseRampingItsSpeedsIsPutWithTheRamp) {
+  const double T = 681 * 0.1 / 1024;  // s, first to last beam
+  const ScanMotion ramp{Pose2::Identity(), 0.2, 0, 0.4 / T, 1.2 / T};
+  // The pose along the ramp against a fine integration of its rates (X_BBt's
+  // 64 steps: 4e-8 m off).
+  Pose2 fine;
+  const int n = 100000;
+  for (int k = 0; k < n; ++k) {
+    const double t = (k + 0.5) * T / n;
+    const double heading = 1.2 / T * t * t / 2, ds = (0.2 + 0.4 / T * t) * T / n;
+    fine.x += ds * std::cos(heading);
+    fine.y += ds * std::sin(heading);
+  }
+  const Pose2 end = ramp.X_BBt(T);
+  EXPECT_NEAR(end.x, fine.x, 1e-7);
+  EXPECT_NEAR(end.y, fine.y, 1e-7);
+  EXPECT_NEAR(end.theta, 0.6 * T, 1e-12);
+  const ScanMotion mean{Pose2::Identity(), 0.4, 0.6};
+  for (unsigned seed : {1u, 2u, 3u, 4u}) {
+    std::mt19937 rng(seed);
+    const PolygonRoom room = testing::RandomRoom(rng);
+    LaserModel m = testing::UrgFront();
+    m.sigma = 0;
+    m.time_increment = 0.1 / 1024;
+    const Pose2 X_WB{0.1, -0.2, 0.4 * seed};
+    const LaserScan swept = CastScan(room, X_WB, m, rng, ramp);
+    const auto put = PrepareScan(swept, {}, ramp);
+    const auto at_mean = PrepareScan(swept, {}, mean);
+    ASSERT_TRUE(put.ok() && at_mean.ok());
+    const auto [n0, off0] = OffBins(*at_mean, room, X_WB, 0.005);
+    const auto [n1, off1] = OffBins(*put, room, X_WB, 0.005);
+    // Measured: 1-2 % of the bins off with the ramp, 56-66 % at the mean rates.
+    EXPECT_LT(off1, n1 / 40) << "seed " << seed;  // edges of occluders only
+    EXPECT_GT(off0, n0 / 3) << "seed " << seed;
+  }
+}
+
 // The frame the scan is wanted in: X_BB0 moves its origin exactly (no
 // resampling), and two sweeping lasers combine where the base was at each
 // one's stamp.

@@ -313,7 +313,7 @@ void EkfSlam::AddOdometryDecided(const Odometry& odometry) {
     // (map replay joins two references by three messages a microsecond apart).
     const bool rate = dt >= kMinOdometryDtS && dt <= kOdometryExtrapolationS;
     marks_.push_back({odometry.stamp, X_OB_arrival_, rate ? 0.5 * (odometry.left_m + odometry.right_m) / dt : 0,
-                      rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0});
+                      rate ? (odometry.right_m - odometry.left_m) / (b * dt) : 0, rate ? dt : 0});
     if (marks_.size() > kOdometryMarks) marks_.erase(marks_.begin());
   }
   if (held_primary_ || deferred_) {
@@ -343,22 +343,45 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
     if (!(dt <= kOdometryExtrapolationS)) return X_OB_arrival_;
     return X_OB_arrival_ * MidHeadingStep(n.speed_mps * dt, n.turn_radps * dt);
   }
-  // Inside a message's step: moved back from its end at its speed.
+  // Inside a message's step: moved back from its end at the rates there.
   const double dt = (after->stamp - stamp).seconds();
   if (!(dt <= kOdometryExtrapolationS)) return after->X_OB;
-  return after->X_OB * MidHeadingStep(-after->speed_mps * dt, -after->turn_radps * dt);
+  return after->X_OB * OdometryRates(stamp, stamp, dt).X_BBt(dt).Inverse();
+}
+
+ScanMotion EkfSlam::OdometryRates(Time select, Time at, double span_s) const {
+  // The step that holds `select`, else the newest (0 when stale).
+  const OdometryMark* m = MarkAfter(select);
+  const bool inside = m != nullptr;
+  if (!m && !marks_.empty() && (select - marks_.back().stamp).seconds() <= kOdometryExtrapolationS) m = &marks_.back();
+  ScanMotion motion{Pose2::Identity(), m ? m->speed_mps : 0, m ? m->turn_radps : 0};
+  if (!inside || m->step_s <= 0) return motion;
+  // The rates' line: through m's step and its neighbour on the side of
+  // `select` where that has arrived, else the other (the header, "Two lasers").
+  const auto centre = [](const OdometryMark& k) { return k.stamp - Duration::FromSeconds(0.5 * k.step_s); };
+  const size_t i = m - marks_.data();
+  const bool has_next = i + 1 < marks_.size(), has_previous = i > 0;
+  if (!has_next && !has_previous) return motion;
+  const bool next = has_next && (select > centre(*m) || !has_previous);
+  const OdometryMark& n = marks_[next ? i + 1 : i - 1];
+  const double gap = (centre(n) - centre(*m)).seconds();
+  if (n.step_s <= 0 || !(std::abs(gap) >= std::max(0.5 * span_s, kMinOdometryDtS))) return motion;
+  motion.accel_mps2 = (n.speed_mps - m->speed_mps) / gap;
+  motion.turn_accel_radps2 = (n.turn_radps - m->turn_radps) / gap;
+  const double back = (centre(*m) - at).seconds();  // from `at` to m's middle
+  motion.speed_mps = m->speed_mps - motion.accel_mps2 * back;
+  motion.turn_radps = m->turn_radps - motion.turn_accel_radps2 * back;
+  return motion;
 }
 
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
-  // The speed over the sweep: of the message whose step holds its middle,
-  // else of the newest (0 when stale).
-  const Time mid = scan.ranges.empty() ? scan.stamp
-                                       : scan.stamp + Duration::FromSeconds(0.5 * scan.BeamTime(scan.ranges.size() - 1));
-  const OdometryMark* m = MarkAfter(mid);
-  if (!m && !marks_.empty() && (mid - marks_.back().stamp).seconds() <= kOdometryExtrapolationS) m = &marks_.back();
+  // The rates about the sweep's middle, at the stamp.
+  const double sweep = scan.ranges.empty() ? 0 : scan.BeamTime(scan.ranges.size() - 1);
+  ScanMotion motion = OdometryRates(scan.stamp + Duration::FromSeconds(0.5 * sweep), scan.stamp, sweep);
   // (X_OB_ and the pose at a stamp on the newest message are the same sums:
   // their difference is rounding, which PrepareScan takes as no motion.)
-  return {X_OB_.Between(X_OB), m ? m->speed_mps : 0, m ? m->turn_radps : 0};
+  motion.X_BB0 = X_OB_.Between(X_OB);
+  return motion;
 }
 
 void EkfSlam::AddOdometryNow(const Odometry& odometry) {

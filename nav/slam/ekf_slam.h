@@ -187,10 +187,20 @@
 // (nav/scan/polar_scan.h): X_BB0 = X_OB_^-1 X_OB(stamp), where it was taken
 // in the filter's base frame (the identity where the scan is stamped at the
 // filter's last odometry message: the simulator, a CARMEN log's laser lines;
-// not two URG-04LX on their own clocks), and the speed and turn rate of the
-// odometry step that holds the sweep's middle, with which a sweeping laser's
-// beams (time_increment > 0) are put where the laser was at the stamp
-// (docs/slam.md, "A laser that sweeps"). The rear scan of a pair is X_BB0p
+// not two URG-04LX on their own clocks), and the base's speed and turn rate
+// over the sweep, with which a sweeping laser's beams (time_increment > 0)
+// are put where the laser was at the stamp (docs/slam.md, "A laser that
+// sweeps"). The rates are read from the odometry steps as a line through the
+// mean rates of two consecutive steps, each at its step's middle time: the
+// step that holds the sweep's middle and its neighbour on the side of the
+// sweep's middle, where that has arrived, else on the other side (a base
+// ramping its speed at constant acceleration has its step means on that
+// line). Where the neighbour's rate is unknown (a step too short or too long,
+// or none), or the two middles are less than half the sweep apart (odometry
+// at 50 Hz or more: a line through two short, noisy steps would be carried
+// far past them), the rates are the step's mean, constant over the sweep; and
+// so after the newest message. A scan stamped inside a step is moved back
+// from the step's end with the same rates. The rear scan of a pair is X_BB0p
 // X_BpBs.
 #pragma once
 
@@ -537,6 +547,7 @@ class EkfSlam : public SensorSink {
     Pose2 X_OB;              // X_OB_arrival_ after it
     double speed_mps = 0;    // m/s over its step (0: unknown, the step too short or too long)
     double turn_radps = 0;   // rad/s, likewise
+    double step_s = 0;       // s, the step's duration (0: the rates unknown)
   };
   std::vector<OdometryMark> marks_;  // the newest kOdometryMarks, in arrival order
   static constexpr size_t kOdometryMarks = 32;
@@ -551,6 +562,10 @@ class EkfSlam : public SensorSink {
   // Where `scan` (odometry pose X_OB at its stamp) was taken in the filter's
   // base frame (X_OB_), and its sweep's speed.
   ScanMotion MotionOf(const LaserScan& scan, const Pose2& X_OB) const;
+  // The base's speed and turn rate at `at` (X_BB0 the identity), from the
+  // odometry step that holds `select` and its neighbour (the header, "Two
+  // lasers"), wanted over `span_s` seconds.
+  ScanMotion OdometryRates(Time select, Time at, double span_s) const;
   std::optional<Time> primary_stamp_;          // of the newest primary scan
   double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
   static constexpr double kMaxPairWindowS = 0.1;  // s, the window half the period may widen to

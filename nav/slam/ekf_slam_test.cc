@@ -10,6 +10,7 @@
 #include <random>
 
 #include "nav/scan/testing/polygon_room.h"
+#include "robot/differential_drive.h"
 
 namespace omnimerge::nav {
 namespace {
@@ -237,6 +238,80 @@ TEST(EkfSlam, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   // Measured (four seeds, summed): no sweep 0.075 m, told 0.069 m, untold 0.285 m.
   EXPECT_LT(mean_error[Sweep::kTold], 1.3 * mean_error[Sweep::kNone]);
   EXPECT_GT(mean_error[Sweep::kUntold], 2 * mean_error[Sweep::kTold]);
+}
+
+// A base whose turn rate ramps at its acceleration limit, up and down
+// between -0.8 and 0.8 rad/s every 0.4 s, while it drives at 0.2 m/s: over a
+// sweep the turn rate changes by 0.27 rad/s. Each scan sweeps in the step
+// after its stamp and is fed before that step's odometry (exact wheel
+// distances, 10 Hz). Read at the step's mean turn rate, the beams of a scan
+// are put 0.1 degree off where the rate ramps (0.5 alpha t^2 against alpha t
+// times the step's half); the rates' line through two steps' means puts them
+// where they were taken, except at the ramp's turns.
+TEST(EkfSlam, ASweepingScanOfABaseRampingItsTurnRateIsPutWhereTheLaserWas) {
+  std::map<Sweep, double> mean_error;  // rad, mean heading error over scans, summed over seeds
+  for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
+    for (const uint32_t seed : {42u, 43u, 44u}) {
+      auto slam = EkfSlam::Create(TestOptions(true));
+      ASSERT_TRUE(slam.ok());
+      std::mt19937 rng(seed);
+      const PolygonRoom room = LoopRoom();
+      const double b = slam->options().odometry.wheel_base_m, v = 0.2, alpha = 4.0;  // m/s, rad/s^2
+      const Pose2 start{-2.2, -1.7, 0};
+      Pose2 truth = start, odo = start;
+      double w = -0.8;  // rad/s
+      std::vector<Pose2> at_scan;
+      // The step before the first scan, on the same ramp (from -1.2 rad/s),
+      // and a message before it, so that the first scan has two steps' rates.
+      const ScanMotion before{Pose2::Identity(), v, w - alpha * 0.1, 0, alpha};
+      const auto odometry = [&](Time stamp, const Pose2& moved) {
+        Odometry o;
+        o.stamp = stamp;
+        o.left_m = v * 0.1 - moved.theta * b / 2;
+        o.right_m = v * 0.1 + moved.theta * b / 2;
+        odo = odo * MidHeadingStep(v * 0.1, moved.theta);
+        o.X_OB = odo;
+        slam->AddOdometry(o);
+      };
+      odo = odo * MidHeadingStep(v * 0.1, before.X_BBt(0.1).theta).Inverse();
+      const Pose2 X_WM = start * before.X_BBt(0.1).Inverse();  // the filter's map: the base at the first message
+      Odometry first;
+      first.X_OB = odo;
+      slam->AddOdometry(first);
+      odometry(Time::FromNanoseconds(100'000'000), before.X_BBt(0.1));
+      for (int k = 0; k < 60; ++k) {
+        const Time stamp = Time::FromNanoseconds(100'000'000LL * (k + 1));
+        // The step after the stamp: the turn rate ramps up for 4 steps, down for 4.
+        const ScanMotion step{Pose2::Identity(), v, w, 0, (k / 4) % 2 == 0 ? alpha : -alpha};
+        for (testing::LaserModel laser : {testing::UrgFront(), testing::UrgRear()}) {
+          laser.time_increment = sweep == Sweep::kNone ? 0 : 0.1 / 1024;
+          LaserScan s = testing::CastScan(room, truth, laser, rng, step);
+          s.stamp = stamp;
+          if (sweep == Sweep::kUntold) s.time_increment = 0;
+          slam->AddScan(laser.X_BL.x > 0 ? "laser_front" : "laser_rear", s);
+        }
+        at_scan.push_back(truth);
+        const Pose2 moved = step.X_BBt(0.1);
+        truth = truth * moved;
+        w += step.turn_accel_radps2 * 0.1;
+        odometry(stamp + Duration::FromSeconds(0.1), moved);
+      }
+      slam->EndOfInput();
+      ASSERT_EQ(slam->nodes().size(), at_scan.size());
+      double sum = 0;
+      for (size_t k = 0; k < at_scan.size(); ++k) sum += RotationDistance(slam->nodes()[k].X_MB, X_WM.Between(at_scan[k]));
+      mean_error[sweep] += sum / at_scan.size();
+    }
+  }
+  // Read at the step's mean rate, beam tau into a sweep that starts with its
+  // step (D = 0.1 s long) is off by alpha (D tau / 2 - tau^2 / 2): over the
+  // sweep's T = 66.5 ms, alpha (D T / 4 - T^2 / 6) = 0.0037 rad a scan.
+  // Measured (three seeds, summed): no sweep 0.0005 rad, told 0.0045 (the
+  // step's mean rate: 0.0107), untold 0.073.
+  const double T = 682 * 0.1 / 1024, D = 0.1, alpha = 4.0;
+  const double mean_rate_error = alpha * (D * T / 4 - T * T / 6);
+  EXPECT_LT(mean_error[Sweep::kTold] / 3, 0.5 * mean_rate_error);
+  EXPECT_LT(mean_error[Sweep::kTold], 0.1 * mean_error[Sweep::kUntold]);
 }
 
 // Two lasers on their own clocks: the rear scans 50 ms before the front, while

@@ -117,7 +117,8 @@ inline LaserModel UrgRear() { return LaserModel{.X_BL = {-0.17, 0, std::numbers:
 inline LaserScan CastScan(const PolygonRoom& room, const Pose2& X_WB, const LaserModel& m,
                           std::mt19937& rng, const ScanMotion& motion = {}) {
   std::normal_distribution<double> N(0, m.sigma);
-  const ScanMotion sweep{Pose2::Identity(), motion.speed_mps, motion.turn_radps};
+  ScanMotion sweep = motion;
+  sweep.X_BB0 = Pose2::Identity();
   LaserScan s;
   s.time_increment = static_cast<float>(m.time_increment);
   s.X_BL = m.X_BL;
