@@ -107,20 +107,31 @@ std::pair<int, int> OffBins(const PolarScan& s, const PolygonRoom& room, const P
   return {checked, off};
 }
 
+// A noise-free URG-04LX scan of random room `seed`, swept during `motion`,
+// and the base's pose at its stamp.
+struct SweptScan {
+  PolygonRoom room;
+  Pose2 X_WB;
+  LaserScan scan;
+};
+SweptScan SweepInRandomRoom(unsigned seed, const ScanMotion& motion) {
+  std::mt19937 rng(seed);
+  SweptScan s{testing::RandomRoom(rng), {0.1, -0.2, 0.4 * seed}, {}};
+  LaserModel m = testing::UrgFront();
+  m.sigma = 0;
+  m.time_increment = 0.1 / 1024;
+  s.scan = CastScan(s.room, s.X_WB, m, rng, motion);
+  return s;
+}
+
 // A URG-04LX sweeps its 682 beams in 67 ms. On a base driving at 0.5 m/s and
 // turning at 1 rad/s its last beam is taken 3.3 cm and 3.8 degrees on from the
 // first; with the motion, PrepareScan puts every beam where the laser was at
 // the stamp (the room's ranges from there, within the 5 mm of a resampling).
 TEST(PrepareScan, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   for (unsigned seed : {1u, 2u, 3u, 4u}) {
-    std::mt19937 rng(seed);
-    const PolygonRoom room = testing::RandomRoom(rng);
-    LaserModel m = testing::UrgFront();
-    m.sigma = 0;
-    m.time_increment = 0.1 / 1024;
     const ScanMotion motion{Pose2::Identity(), 0.5, 1.0};
-    const Pose2 X_WB{0.1, -0.2, 0.4 * seed};
-    const LaserScan swept = CastScan(room, X_WB, m, rng, motion);
+    const auto [room, X_WB, swept] = SweepInRandomRoom(seed, motion);
     const auto as_came = PrepareScan(swept);
     const auto put = PrepareScan(swept, {}, motion);
     ASSERT_TRUE(as_came.ok() && put.ok());
@@ -154,13 +165,7 @@ TEST(PrepareScan, ASweepOfABaseRampingItsSpeedsIsPutWithTheRamp) {
   EXPECT_NEAR(end.theta, 0.6 * T, 1e-12);
   const ScanMotion mean{Pose2::Identity(), 0.4, 0.6};
   for (unsigned seed : {1u, 2u, 3u, 4u}) {
-    std::mt19937 rng(seed);
-    const PolygonRoom room = testing::RandomRoom(rng);
-    LaserModel m = testing::UrgFront();
-    m.sigma = 0;
-    m.time_increment = 0.1 / 1024;
-    const Pose2 X_WB{0.1, -0.2, 0.4 * seed};
-    const LaserScan swept = CastScan(room, X_WB, m, rng, ramp);
+    const auto [room, X_WB, swept] = SweepInRandomRoom(seed, ramp);
     const auto put = PrepareScan(swept, {}, ramp);
     const auto at_mean = PrepareScan(swept, {}, mean);
     ASSERT_TRUE(put.ok() && at_mean.ok());
