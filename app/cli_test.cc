@@ -458,7 +458,8 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   double rotation[2] = {}, position[2] = {}, consistent[2] = {};  // [put, as it came]
   for (const int seed : {3, 4, 5}) {
     const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";
-    Outcome d = Exec(kG15Loop + " --seed " + std::to_string(seed) + " --laser-sweep --out " + log + " --truth " + truth);
+    Outcome d =
+        Exec(kG15Loop + " --seed " + std::to_string(seed) + " --laser-sweep --out " + log + " --truth " + truth);
     ASSERT_EQ(d.code, 0) << d.out;
     const std::string unknown = dir + "/sweep_unknown.oml";
     {

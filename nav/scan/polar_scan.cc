@@ -325,9 +325,11 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
   const double dt = scan.time_increment;
   const double cl = std::cos(scan.X_BL.theta), sl = std::sin(scan.X_BL.theta);
   const double tx = scan.X_BL.x, ty = scan.X_BL.y;
-  const double d0 = (motion.turn_radps + 0.5 * motion.turn_accel_radps2 * dt) * dt, dd = motion.turn_accel_radps2 * dt * dt;
+  const double d0 = (motion.turn_radps + 0.5 * motion.turn_accel_radps2 * dt) * dt;  // delta_0
+  const double dd = motion.turn_accel_radps2 * dt * dt;                                // delta_i+1 - delta_i
   const double cdd = std::cos(dd), sdd = std::sin(dd), chdd = std::cos(0.5 * dd), shdd = std::sin(0.5 * dd);
-  double cd = std::cos(d0), sd = std::sin(d0), chd = std::cos(0.5 * d0), shd = std::sin(0.5 * d0);  // of delta_i, delta_i / 2
+  // Of delta_i and delta_i / 2:
+  double cd = std::cos(d0), sd = std::sin(d0), chd = std::cos(0.5 * d0), shd = std::sin(0.5 * d0);
   double c = 1, sn = 0, px = 0, py = 0;  // of theta_i; p_i
   const float inv_inc = static_cast<float>(1.0 / s.angle_increment), a0 = static_cast<float>(s.angle_min);
   for (int i = 0; i < m; ++i) {

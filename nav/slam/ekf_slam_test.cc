@@ -240,14 +240,13 @@ TEST(EkfSlam, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   EXPECT_GT(mean_error[Sweep::kUntold], 2 * mean_error[Sweep::kTold]);
 }
 
-// A base whose turn rate ramps at its acceleration limit, up and down
-// between -0.8 and 0.8 rad/s every 0.4 s, while it drives at 0.2 m/s: over a
-// sweep the turn rate changes by 0.27 rad/s. Each scan sweeps in the step
-// after its stamp and is fed before that step's odometry (exact wheel
-// distances, 10 Hz). Read at the step's mean turn rate, the beams of a scan
-// are put 0.1 degree off where the rate ramps (0.5 alpha t^2 against alpha t
-// times the step's half); the rates' line through two steps' means puts them
-// where they were taken, except at the ramp's turns.
+// A base whose turn rate ramps at 4 rad/s^2, up and down between -0.8 and
+// 0.8 rad/s every 0.4 s, while it drives at 0.2 m/s: over a sweep the turn
+// rate changes by 0.27 rad/s. Each scan sweeps in the step after its stamp
+// and is fed before that step's odometry (exact wheel distances, 10 Hz). Read
+// at the step's mean turn rate, a scan's beams are put 0.2 degrees off on
+// average (below); the rates' line through two steps' means puts them where
+// they were taken, except where the ramp turns.
 TEST(EkfSlam, ASweepingScanOfABaseRampingItsTurnRateIsPutWhereTheLaserWas) {
   std::map<Sweep, double> mean_error;  // rad, mean heading error over scans, summed over seeds
   for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
@@ -299,7 +298,9 @@ TEST(EkfSlam, ASweepingScanOfABaseRampingItsTurnRateIsPutWhereTheLaserWas) {
       slam->EndOfInput();
       ASSERT_EQ(slam->nodes().size(), at_scan.size());
       double sum = 0;
-      for (size_t k = 0; k < at_scan.size(); ++k) sum += RotationDistance(slam->nodes()[k].X_MB, X_WM.Between(at_scan[k]));
+      for (size_t k = 0; k < at_scan.size(); ++k) {
+        sum += RotationDistance(slam->nodes()[k].X_MB, X_WM.Between(at_scan[k]));
+      }
       mean_error[sweep] += sum / at_scan.size();
     }
   }
