@@ -164,14 +164,14 @@
 // the odometry between the two scans, X_BpL = (X_OBp^-1 X_OBs) X_BsL. Each
 // scan's X_OB is read from the odometry integrated from the wheel distances
 // in arrival order (the newest `kOdometryMarks` messages kept): inside a
-// message's step, moved back from the step's end at the step's speed; after
-// the newest message, moved on at its speed (within `kOdometryExtrapolationS`
-// of it: a simulator or a robot sends odometry at 10 Hz, so a laser scanning
-// between two messages has none of its own; a CARMEN log's laser lines carry
-// theirs). A scan (or pair) whose last beam is after the newest message
-// waits for the next one (from 1 ms to kOdometryExtrapolationS ahead; a scan
-// arriving meanwhile releases it), its odometry held, so that it is read
-// inside the step it was taken in. The pairing
+// message's step, moved back from the step's end at the step's rates (the
+// rates' line, below); after the newest message, moved on at its speed
+// (within `kOdometryExtrapolationS` of it: a simulator or a robot sends
+// odometry at 10 Hz, so a laser scanning between two messages has none of its
+// own; a CARMEN log's laser lines carry theirs). A scan (or pair) whose last
+// beam is after the newest message waits for the next one (from 1 ms to
+// kOdometryExtrapolationS ahead; a scan arriving meanwhile releases it), its
+// odometry held, so that it is read inside the step it was taken in. The pairing
 // window is `pair_max_dt_s`, or half the primary laser's scan period where
 // that is longer (slower lasers: a SICK at 5 Hz, the other laser scanning in
 // between, is 0.1 s from both of its neighbours), at most `kMaxPairWindowS`.
@@ -556,11 +556,11 @@ class EkfSlam : public SensorSink {
   static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved
   static constexpr double kMinOdometryDtS = 1e-3;         // s; messages closer together give no speed
   // The odometry pose at `stamp` (see above): inside the step of the first
-  // mark at or after it, moved back from that mark at its speed; after the
-  // newest, moved on at its speed.
+  // mark at or after it, moved back from that mark at the rates there
+  // (OdometryRates); after the newest, moved on at its speed.
   Pose2 OdometryPoseAt(Time stamp) const;
   // Where `scan` (odometry pose X_OB at its stamp) was taken in the filter's
-  // base frame (X_OB_), and its sweep's speed.
+  // base frame (X_OB_), and its sweep's rates.
   ScanMotion MotionOf(const LaserScan& scan, const Pose2& X_OB) const;
   // The base's speed and turn rate at `at` (X_BB0 the identity), from the
   // odometry step that holds `select` and its neighbour (the header, "Two
