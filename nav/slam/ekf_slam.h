@@ -199,9 +199,8 @@
 // or none), or the two middles are less than half the sweep apart (odometry
 // at 50 Hz or more: a line through two short, noisy steps would be carried
 // far past them), the rates are the step's mean, constant over the sweep; and
-// so after the newest message. A scan stamped inside a step is moved back
-// from the step's end with the same rates. The rear scan of a pair is X_BB0p
-// X_BpBs.
+// so after the newest message (docs/slam.md, "A base that ramps its speeds
+// during the sweep"). The rear scan of a pair is X_BB0p X_BpBs.
 #pragma once
 
 #include <Eigen/Core>
