@@ -346,10 +346,10 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
   // Inside a message's step: moved back from its end at the rates there.
   const double dt = (after->stamp - stamp).seconds();
   if (!(dt <= kOdometryExtrapolationS)) return after->X_OB;
-  return after->X_OB * OdometryRates(stamp, stamp, dt).X_BBt(dt).Inverse();
+  return after->X_OB * OdometryRates(stamp, stamp).X_BBt(dt).Inverse();
 }
 
-ScanMotion EkfSlam::OdometryRates(Time select, Time at, double span_s) const {
+ScanMotion EkfSlam::OdometryRates(Time select, Time at) const {
   // The step that holds `select`, else the newest (0 when stale).
   const OdometryMark* m = MarkAfter(select);
   const bool inside = m != nullptr;
@@ -365,7 +365,7 @@ ScanMotion EkfSlam::OdometryRates(Time select, Time at, double span_s) const {
   const bool next = has_next && (select > centre(*m) || !has_previous);
   const OdometryMark& n = marks_[next ? i + 1 : i - 1];
   const double gap = (centre(n) - centre(*m)).seconds();
-  if (n.step_s <= 0 || !(std::abs(gap) >= std::max(0.5 * span_s, kMinOdometryDtS))) return motion;
+  if (n.step_s <= 0 || !(std::abs(gap) >= kMinOdometryDtS)) return motion;
   motion.accel_mps2 = (n.speed_mps - m->speed_mps) / gap;
   motion.turn_accel_radps2 = (n.turn_radps - m->turn_radps) / gap;
   const double back = (centre(*m) - at).seconds();  // from `at` to m's middle
@@ -377,7 +377,7 @@ ScanMotion EkfSlam::OdometryRates(Time select, Time at, double span_s) const {
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
   // The rates about the sweep's middle, at the stamp.
   const double sweep = scan.ranges.empty() ? 0 : scan.BeamTime(scan.ranges.size() - 1);
-  ScanMotion motion = OdometryRates(scan.stamp + Duration::FromSeconds(0.5 * sweep), scan.stamp, sweep);
+  ScanMotion motion = OdometryRates(scan.stamp + Duration::FromSeconds(0.5 * sweep), scan.stamp);
   // (X_OB_ and the pose at a stamp on the newest message are the same sums:
   // their difference is rounding, which PrepareScan takes as no motion.)
   motion.X_BB0 = X_OB_.Between(X_OB);

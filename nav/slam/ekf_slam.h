@@ -196,10 +196,8 @@
 // sweep's middle, where that has arrived, else on the other side (a base
 // ramping its speed at constant acceleration has its step means on that
 // line). Where the neighbour's rate is unknown (a step too short or too long,
-// or none), or the two middles are less than half the sweep apart (odometry
-// at 50 Hz or more: a line through two short, noisy steps would be carried
-// far past them), the rates are the step's mean, constant over the sweep; and
-// so after the newest message (docs/slam.md, "A base that ramps its speeds
+// or none), the rates are the step's mean, constant over the sweep; and so
+// after the newest message (docs/slam.md, "A base that ramps its speeds
 // during the sweep"). The rear scan of a pair is X_BB0p X_BpBs.
 #pragma once
 
@@ -563,8 +561,8 @@ class EkfSlam : public SensorSink {
   ScanMotion MotionOf(const LaserScan& scan, const Pose2& X_OB) const;
   // The base's speed and turn rate at `at` (X_BB0 the identity), from the
   // odometry step that holds `select` and its neighbour (the header, "Two
-  // lasers"), wanted over `span_s` seconds.
-  ScanMotion OdometryRates(Time select, Time at, double span_s) const;
+  // lasers").
+  ScanMotion OdometryRates(Time select, Time at) const;
   std::optional<Time> primary_stamp_;          // of the newest primary scan
   double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
   static constexpr double kMaxPairWindowS = 0.1;  // s, the window half the period may widen to
