@@ -309,9 +309,11 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
   if (!motion.Finite()) return InvalidArgument("scan motion is not finite");
   s.X_BS = Moves(motion.X_BB0) ? motion.X_BB0 * scan.X_BL : scan.X_BL;
   const double sweep = scan.BeamTime(scan.ranges.size() - 1);
-  ScanMotion during = motion;  // the base during the sweep, from its stamp
-  during.X_BB0 = Pose2::Identity();
-  if (!(sweep > 0) || (!Moves(during.X_BBt(sweep)) && !Moves(during.X_BBt(0.5 * sweep)))) return s;
+  // A base that moves less than kStill over the sweep: the scan as it came.
+  const bool still = std::abs(motion.speed_mps) * sweep <= kStill && std::abs(motion.turn_radps) * sweep <= kStill &&
+                     std::abs(motion.accel_mps2) * sweep * sweep <= kStill &&
+                     std::abs(motion.turn_accel_radps2) * sweep * sweep <= kStill;
+  if (!(sweep > 0) || still) return s;
   // Point of beam i in the laser at the stamp: X_LB X_B0Bt X_BL p, with
   // X_B0Bt = (R(theta_i), p_i): rotation R(theta_i), translation
   // R_L^T (p_i + R(theta_i) t_L - t_L). From beam i to i + 1 the heading
