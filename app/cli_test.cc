@@ -447,21 +447,27 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
 // (the scans' time_increment, the odometry's rates). The control is the same
 // log with time_increment 0 (the sweep unknown): each scan looks taken half a
 // sweep later, its heading off by the turn over 33 ms (0.6 degrees rms on this
-// loop). Measured against the drive's ground truth (`drive --truth`), one lap
-// each of seeds 3, 4 and 5.
+// loop). The same drives with odometry at 100 Hz (`--odometry-rate`), whose
+// 10 ms steps each have the wheels' noise over 4 mm, have their sweeps' rates
+// fitted to the odometry's poses (ekf_slam.h, "Two lasers"). Measured against
+// the drive's ground truth (`drive --truth`), one lap each of seeds 3, 4 and 5.
 TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   using namespace omnimerge;
   // Summed over the three drives: on one lap the position error is mostly how
   // far the lap's heading drifts before its loop closes, which varies with the
   // draw (seed 3 alone: 0.026 m put, 0.023 m as it came; docs/slam.md, "A base
   // that ramps its speeds during the sweep").
-  double rotation[2] = {}, position[2] = {}, consistent[2] = {};  // [put, as it came]
+  double rotation[3] = {}, position[3] = {}, consistent[3] = {};  // [put, as it came, put at 100 Hz]
   for (const int seed : {3, 4, 5}) {
     const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";
-    Outcome d =
-        Exec(kG15Loop + " --seed " + std::to_string(seed) + " --laser-sweep --out " + log + " --truth " + truth);
+    const std::string fast = dir + "/sweep_fast.oml", fast_truth = dir + "/sweep_fast.truth";
+    const std::string drive = kG15Loop + " --seed " + std::to_string(seed) + " --laser-sweep";
+    Outcome d = Exec(drive + " --out " + log + " --truth " + truth);
+    ASSERT_EQ(d.code, 0) << d.out;
+    d = Exec(drive + " --odometry-rate 100 --out " + fast + " --truth " + fast_truth);
     ASSERT_EQ(d.code, 0) << d.out;
     const std::string unknown = dir + "/sweep_unknown.oml";
+    int odometry[2] = {};  // messages [10 Hz, 100 Hz]
     {
       auto reader = LogReader::Open(log);
       auto writer = LogWriter::Create(unknown);
@@ -470,6 +476,7 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
         auto r = reader->Next();
         ASSERT_TRUE(r.ok()) << r.status().message();
         if (!r->has_value()) break;
+        odometry[0] += std::holds_alternative<Odometry>((*r)->data);
         if (auto* s = std::get_if<LaserScan>(&(*r)->data)) {
           EXPECT_GT(s->time_increment, 0.0f);
           s->time_increment = 0;
@@ -478,8 +485,15 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
       }
       ASSERT_TRUE(writer->Close().ok());
     }
-    for (int k = 0; k < 2; ++k) {
-      Outcome e = Exec("eval trajectory --log " + (k == 0 ? log : unknown) + " --reference " + truth + " --json");
+    auto reader = LogReader::Open(fast);
+    ASSERT_TRUE(reader.ok());
+    for (auto r = reader->Next(); r.ok() && r->has_value(); r = reader->Next()) {
+      odometry[1] += std::holds_alternative<Odometry>((*r)->data);
+    }
+    EXPECT_NEAR(odometry[1], 10 * odometry[0], 10) << "--odometry-rate 100";
+    for (int k = 0; k < 3; ++k) {
+      const std::string& in = k == 0 ? log : k == 1 ? unknown : fast;
+      Outcome e = Exec("eval trajectory --log " + in + " --reference " + (k == 2 ? fast_truth : truth) + " --json");
       ASSERT_EQ(e.code, 0) << e.out;
       const nlohmann::json j = nlohmann::json::parse(e.out.substr(e.out.find('{')));
       rotation[k] += j.at("rotation_rmse_deg").get<double>();
@@ -488,10 +502,14 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
     }
   }
   // Measured (summed): heading 0.48 against 2.05 degrees, position 0.052
-  // against 0.081 m, consistency 0.0236 against 0.0277 m.
+  // against 0.081 m, consistency 0.0236 against 0.0277 m. At 100 Hz: heading
+  // 0.51 degrees (1.35 with the rates' line through two 10 ms steps),
+  // consistency 0.0237 m (0.0248).
   EXPECT_LT(rotation[0], 0.5 * rotation[1]);
   EXPECT_LT(position[0], position[1]);
   EXPECT_LT(consistent[0], consistent[1]);
+  EXPECT_LT(rotation[2], 1.5 * rotation[0]);
+  EXPECT_LT(consistent[2], 1.03 * consistent[0]);
 }
 
 }  // namespace

@@ -133,6 +133,7 @@ struct DriveArgs {
   std::string truth;  // ground-truth trajectory file to write (X_WB at every physics step), empty = none
   std::string laser_phase;  // s per laser, "A,B" (empty: every laser scans at t = 0 mod its period)
   double laser_rate_hz = sim::UrgOptions{}.rate_hz;  // Hz, scans per second of every laser
+  double odometry_rate_hz = sim::OdometryNoise{}.rate_hz;  // Hz, odometry messages per second
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
@@ -164,6 +165,7 @@ Status RunDrive(const DriveArgs& a) {
   const RobotDescription description;
   sim::SimOptions sim_options{.seed = a.seed};
   sim_options.laser.rate_hz = a.laser_rate_hz;
+  sim_options.odometry.rate_hz = a.odometry_rate_hz;
   sim_options.laser.sweep = a.laser_sweep;
   if (!a.laser_phase.empty()) {
     OM_ASSIGN_OR_RETURN(sim_options.laser_phase_s, ParseNumbers(a.laser_phase, ',', "--laser-phase"));
@@ -393,6 +395,8 @@ void Add(CommandContext& ctx) {
                 "s per laser, \"A,B\": delay of each laser's first scan (lasers on their own clocks)");
   d->add_option("--laser-rate", drive->laser_rate_hz, "Hz, scans per second of every laser (a whole fraction "
                 "of the 100 Hz physics)")->capture_default_str();
+  d->add_option("--odometry-rate", drive->odometry_rate_hz, "Hz, odometry messages per second (a whole "
+                "fraction of the 100 Hz physics)")->capture_default_str();
   d->add_flag("--laser-sweep", drive->laser_sweep, "beams taken one after another as the laser's mirror turns "
               "(67 ms per URG-04LX scan, each beam where the base then is); default: each scan from one pose");
   d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();

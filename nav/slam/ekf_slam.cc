@@ -346,10 +346,48 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
   // Inside a message's step: moved back from its end at the rates there.
   const double dt = (after->stamp - stamp).seconds();
   if (!(dt <= kOdometryExtrapolationS)) return after->X_OB;
-  return after->X_OB * OdometryRates(stamp, stamp).X_BBt(dt).Inverse();
+  return after->X_OB * OdometryRates(stamp, stamp, stamp).X_BBt(dt).Inverse();
 }
 
-ScanMotion EkfSlam::OdometryRates(Time select, Time at) const {
+std::optional<ScanMotion> EkfSlam::RatesFromPoses(Time from, Time to, Time at) const {
+  // The marks from the last one at or before half a span before `from` to the
+  // first at or after half a span after `to`, or the newest where that has not
+  // arrived (it has to be past `to`), every step between with its rates.
+  const Duration pad = Duration::FromSeconds(0.5 * (to - from).seconds());
+  const auto after = std::upper_bound(marks_.begin(), marks_.end(), from - pad,
+                                      [](Time u, const OdometryMark& m) { return u < m.stamp; });
+  if (after == marks_.begin() || marks_.back().stamp < to) return std::nullopt;
+  const ptrdiff_t first = (after - marks_.begin()) - 1;
+  const OdometryMark* last = MarkAfter(to + pad);
+  if (last == nullptr) last = &marks_.back();
+  // Points; marks on one stamp (a log printed coarsely) can put `last` before `first`.
+  const ptrdiff_t n = (last - marks_.data()) + 1 - first;
+  if (n < kMinPoseFitSteps + 1) return std::nullopt;
+  // Distance along the path and heading at each mark, from the first, fitted
+  // as c0 + c1 tau + c2 tau^2 / 2 in tau = the mark's time after `at`.
+  Eigen::MatrixX3d A(n, 3);
+  Eigen::MatrixX2d y(n, 2);
+  double s = 0, theta = 0;  // m, rad
+  for (ptrdiff_t j = 0; j < n; ++j) {
+    const OdometryMark& m = marks_[first + j];
+    if (j > 0) {
+      if (m.step_s <= 0) return std::nullopt;
+      s += m.speed_mps * m.step_s;
+      theta += m.turn_radps * m.step_s;
+    }
+    const double tau = (m.stamp - at).seconds();
+    A.row(j) << 1, tau, 0.5 * tau * tau;
+    y.row(j) << s, theta;
+  }
+  const Eigen::Matrix<double, 3, 2> c = A.colPivHouseholderQr().solve(y);
+  ScanMotion motion{Pose2::Identity(), c(1, 0), c(1, 1), c(2, 0), c(2, 1)};
+  if (!motion.Finite()) return std::nullopt;
+  return motion;
+}
+
+ScanMotion EkfSlam::OdometryRates(Time from, Time to, Time at) const {
+  if (auto fit = RatesFromPoses(from, to, at)) return *fit;
+  const Time select = from + Duration::FromSeconds(0.5 * (to - from).seconds());
   // The step that holds `select`, else the newest (0 when stale).
   const OdometryMark* m = MarkAfter(select);
   const bool inside = m != nullptr;
@@ -377,7 +415,7 @@ ScanMotion EkfSlam::OdometryRates(Time select, Time at) const {
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
   // The rates about the sweep's middle, at the stamp.
   const double sweep = scan.ranges.empty() ? 0 : scan.BeamTime(scan.ranges.size() - 1);
-  ScanMotion motion = OdometryRates(scan.stamp + Duration::FromSeconds(0.5 * sweep), scan.stamp);
+  ScanMotion motion = OdometryRates(scan.stamp, scan.stamp + Duration::FromSeconds(sweep), scan.stamp);
   // (X_OB_ and the pose at a stamp on the newest message are the same sums:
   // their difference is rounding, which PrepareScan takes as no motion.)
   motion.X_BB0 = X_OB_.Between(X_OB);

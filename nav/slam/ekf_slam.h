@@ -198,7 +198,16 @@
 // line). Where the neighbour's rate is unknown (a step too short or too long,
 // or none), the rates are the step's mean, constant over the sweep; and so
 // after the newest message (docs/slam.md, "A base that ramps its speeds
-// during the sweep"). The rear scan of a pair is X_BB0p X_BpBs.
+// during the sweep"). Odometry faster than the laser (3 or more steps,
+// kMinPoseFitSteps, over the sweep and half a sweep either side, as far as
+// the odometry has arrived: 11 steps of 100 Hz odometry for a URG-04LX) has
+// its rates fitted instead: distance along the path and heading at the
+// steps' ends, s(t) = s0 + v t + a t^2 / 2 and likewise theta, by least
+// squares. A 10 ms step's mean rate is as noisy as the odometry's stamps (2 ms
+// off is 20 %) and its wheels over 2 mm, and a line through two such steps
+// far more; the fit averages them (docs/slam.md, "Odometry faster than the
+// laser"). 10 Hz odometry has 2 steps there and keeps the line.
+// The rear scan of a pair is X_BB0p X_BpBs.
 #pragma once
 
 #include <Eigen/Core>
@@ -559,10 +568,16 @@ class EkfSlam : public SensorSink {
   // Where `scan` (odometry pose X_OB at its stamp) was taken in the filter's
   // base frame (X_OB_), and its sweep's rates.
   ScanMotion MotionOf(const LaserScan& scan, const Pose2& X_OB) const;
-  // The base's speed and turn rate at `at` (X_BB0 the identity), from the
-  // odometry step that holds `select` and its neighbour (the header, "Two
-  // lasers").
-  ScanMotion OdometryRates(Time select, Time at) const;
+  // The base's speed and turn rate at `at` (X_BB0 the identity) over the
+  // span [from, to] (a sweep, or one time): fitted to the poses where the
+  // odometry has enough steps there, else from the step that holds the span's
+  // middle and its neighbour (the header, "Two lasers").
+  ScanMotion OdometryRates(Time from, Time to, Time at) const;
+  // The rates fitted to the odometry poses over [from, to] padded by half
+  // its length either side (the header), none where that holds fewer than
+  // kMinPoseFitSteps steps with rates or the newest odometry is before `to`.
+  std::optional<ScanMotion> RatesFromPoses(Time from, Time to, Time at) const;
+  static constexpr int kMinPoseFitSteps = 3;
   std::optional<Time> primary_stamp_;          // of the newest primary scan
   double primary_period_s_ = 0;                // s, between the two newest primary scans (0: unknown)
   static constexpr double kMaxPairWindowS = 0.1;  // s, the window half the period may widen to

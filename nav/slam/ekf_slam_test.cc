@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <random>
@@ -242,67 +244,87 @@ TEST(EkfSlam, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
 
 // A base whose turn rate ramps at 4 rad/s^2, up and down between -0.8 and
 // 0.8 rad/s every 0.4 s, while it drives at 0.2 m/s: over a sweep the turn
-// rate changes by 0.27 rad/s. Each scan sweeps in the step after its stamp
-// and is fed before that step's odometry (exact wheel distances, 10 Hz). Read
-// at the step's mean turn rate, a scan's beams are put 0.2 degrees off on
-// average (below); the rates' line through two steps' means puts them where
-// they were taken, except where the ramp turns.
+// rate changes by 0.27 rad/s. Each scan (10 Hz) sweeps in the 0.1 s step after
+// its stamp and is fed before that step's odometry. The odometry comes
+// `odometry_steps` times a step, each message the wheel distances up to a
+// time up to `jitter_s` either side of its stamp (uniform; a serial driver
+// stamping on arrival), exact otherwise. Returns the scans' mean heading
+// error (rad) against the truth.
+double RampDriveHeadingError(Sweep sweep, uint32_t seed, int odometry_steps, double jitter_s) {
+  auto slam = EkfSlam::Create(TestOptions(true));
+  if (!slam.ok()) return std::numeric_limits<double>::infinity();
+  std::mt19937 rng(seed);
+  const PolygonRoom room = LoopRoom();
+  const double b = slam->options().odometry.wheel_base_m, v = 0.2, alpha = 4.0;  // m/s, rad/s^2
+  constexpr int kScans = 60;
+  // The base over the steps -1 .. kScans - 1, step k from k * 0.1 s: the turn
+  // rate ramps up for 4 steps, down for 4; step -1 (from -1.2 rad/s) gives the
+  // first scan neighbouring rates.
+  std::vector<ScanMotion> step;  // [k + 1]: step k
+  double w = -1.2;                // rad/s
+  for (int k = -1; k < kScans; ++k) {
+    step.push_back({Pose2::Identity(), v, w, 0, k < 0 || (k / 4) % 2 == 0 ? alpha : -alpha});
+    w += step.back().turn_accel_radps2 * 0.1;
+  }
+  const Pose2 start{-2.2, -1.7, 0};  // at the first scan
+  std::vector<Pose2> step_start{start * step[0].X_BBt(0.1).Inverse()};  // [k + 1]: where step k starts
+  for (const ScanMotion& m : step) step_start.push_back(step_start.back() * m.X_BBt(0.1));
+  const auto truth_at = [&](double t) {  // the base at t s (-0.1 .. 6.0)
+    const int k = std::clamp(static_cast<int>(std::floor(t / 0.1 + 1e-9)), -1, kScans - 1);
+    return step_start[k + 1] * step[k + 1].X_BBt(t - 0.1 * k);
+  };
+  const auto stamp_of = [](double t) { return Time::FromNanoseconds(std::llround(t * 1e9)); };
+  std::mt19937 jitter_rng(seed + 1);
+  std::uniform_real_distribution<double> jitter(-jitter_s, jitter_s);
+  Pose2 sampled = truth_at(-0.1), odo = sampled;
+  const Pose2 X_WM = sampled;  // the filter's map: the base at the first message
+  Odometry first;
+  first.stamp = stamp_of(-0.1);
+  first.X_OB = odo;
+  slam->AddOdometry(first);
+  const auto odometry_until = [&](int k) {  // the messages of the steps up to k's end
+    for (int j = 1; j <= odometry_steps; ++j) {
+      const double t = 0.1 * k + 0.1 * j / odometry_steps;
+      const Pose2 now = truth_at(t + jitter(jitter_rng)), moved = sampled.Between(now);
+      sampled = now;
+      Odometry o;
+      o.stamp = stamp_of(t);
+      const double ds = std::hypot(moved.x, moved.y);
+      o.left_m = ds - moved.theta * b / 2;
+      o.right_m = ds + moved.theta * b / 2;
+      odo = odo * MidHeadingStep(ds, moved.theta);
+      o.X_OB = odo;
+      slam->AddOdometry(o);
+    }
+  };
+  odometry_until(-1);
+  for (int k = 0; k < kScans; ++k) {
+    for (testing::LaserModel laser : {testing::UrgFront(), testing::UrgRear()}) {
+      laser.time_increment = sweep == Sweep::kNone ? 0 : 0.1 / 1024;
+      LaserScan s = testing::CastScan(room, step_start[k + 1], laser, rng, step[k + 1]);
+      s.stamp = stamp_of(0.1 * k);
+      if (sweep == Sweep::kUntold) s.time_increment = 0;
+      slam->AddScan(laser.X_BL.x > 0 ? "laser_front" : "laser_rear", s);
+    }
+    odometry_until(k);
+  }
+  slam->EndOfInput();
+  if (slam->nodes().size() != kScans) return std::numeric_limits<double>::infinity();
+  double sum = 0;
+  for (int k = 0; k < kScans; ++k) {
+    sum += RotationDistance(slam->nodes()[k].X_MB, X_WM.Between(step_start[k + 1]));
+  }
+  return sum / kScans;
+}
+
+// The ramp of RampDriveHeadingError with exact 10 Hz odometry. Read at the
+// step's mean turn rate, a scan's beams are put 0.2 degrees off on average
+// (below); the rates' line through two steps' means puts them where they were
+// taken, except where the ramp turns.
 TEST(EkfSlam, ASweepingScanOfABaseRampingItsTurnRateIsPutWhereTheLaserWas) {
   std::map<Sweep, double> mean_error;  // rad, mean heading error over scans, summed over seeds
   for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
-    for (const uint32_t seed : {42u, 43u, 44u}) {
-      auto slam = EkfSlam::Create(TestOptions(true));
-      ASSERT_TRUE(slam.ok());
-      std::mt19937 rng(seed);
-      const PolygonRoom room = LoopRoom();
-      const double b = slam->options().odometry.wheel_base_m, v = 0.2, alpha = 4.0;  // m/s, rad/s^2
-      const Pose2 start{-2.2, -1.7, 0};
-      Pose2 truth = start, odo = start;
-      double w = -0.8;  // rad/s
-      std::vector<Pose2> at_scan;
-      // The step before the first scan, on the same ramp (from -1.2 rad/s),
-      // and a message before it, so that the first scan has two steps' rates.
-      const ScanMotion before{Pose2::Identity(), v, w - alpha * 0.1, 0, alpha};
-      const auto odometry = [&](Time stamp, const Pose2& moved) {
-        Odometry o;
-        o.stamp = stamp;
-        o.left_m = v * 0.1 - moved.theta * b / 2;
-        o.right_m = v * 0.1 + moved.theta * b / 2;
-        odo = odo * MidHeadingStep(v * 0.1, moved.theta);
-        o.X_OB = odo;
-        slam->AddOdometry(o);
-      };
-      odo = odo * MidHeadingStep(v * 0.1, before.X_BBt(0.1).theta).Inverse();
-      const Pose2 X_WM = start * before.X_BBt(0.1).Inverse();  // the filter's map: the base at the first message
-      Odometry first;
-      first.X_OB = odo;
-      slam->AddOdometry(first);
-      odometry(Time::FromNanoseconds(100'000'000), before.X_BBt(0.1));
-      for (int k = 0; k < 60; ++k) {
-        const Time stamp = Time::FromNanoseconds(100'000'000LL * (k + 1));
-        // The step after the stamp: the turn rate ramps up for 4 steps, down for 4.
-        const ScanMotion step{Pose2::Identity(), v, w, 0, (k / 4) % 2 == 0 ? alpha : -alpha};
-        for (testing::LaserModel laser : {testing::UrgFront(), testing::UrgRear()}) {
-          laser.time_increment = sweep == Sweep::kNone ? 0 : 0.1 / 1024;
-          LaserScan s = testing::CastScan(room, truth, laser, rng, step);
-          s.stamp = stamp;
-          if (sweep == Sweep::kUntold) s.time_increment = 0;
-          slam->AddScan(laser.X_BL.x > 0 ? "laser_front" : "laser_rear", s);
-        }
-        at_scan.push_back(truth);
-        const Pose2 moved = step.X_BBt(0.1);
-        truth = truth * moved;
-        w += step.turn_accel_radps2 * 0.1;
-        odometry(stamp + Duration::FromSeconds(0.1), moved);
-      }
-      slam->EndOfInput();
-      ASSERT_EQ(slam->nodes().size(), at_scan.size());
-      double sum = 0;
-      for (size_t k = 0; k < at_scan.size(); ++k) {
-        sum += RotationDistance(slam->nodes()[k].X_MB, X_WM.Between(at_scan[k]));
-      }
-      mean_error[sweep] += sum / at_scan.size();
-    }
+    for (const uint32_t seed : {42u, 43u, 44u}) mean_error[sweep] += RampDriveHeadingError(sweep, seed, 1, 0);
   }
   // Read at the step's mean rate, beam tau into a sweep that starts with its
   // step (D = 0.1 s long) is off by alpha (D tau / 2 - tau^2 / 2): over the
@@ -312,6 +334,23 @@ TEST(EkfSlam, ASweepingScanOfABaseRampingItsTurnRateIsPutWhereTheLaserWas) {
   const double T = 682 * 0.1 / 1024, D = 0.1, alpha = 4.0;
   const double mean_rate_error = alpha * (D * T / 4 - T * T / 6);
   EXPECT_LT(mean_error[Sweep::kTold] / 3, 0.5 * mean_rate_error);
+  EXPECT_LT(mean_error[Sweep::kTold], 0.1 * mean_error[Sweep::kUntold]);
+}
+
+// The same ramp with odometry at 100 Hz, each message's wheel distances read
+// up to 2 ms before or after its stamp: at 0.8 rad/s a message's heading is
+// up to 1.6 mrad off, so a 10 ms step's mean turn rate is up to 0.32 rad/s
+// off, and the slope of the line through two of them up to 64 rad/s^2. The
+// rates fitted to the poses over the sweep and half a sweep either side, as
+// far as the odometry has arrived (ekf_slam.h, "Two lasers"), average 11 steps.
+TEST(EkfSlam, ASweepOverManyJitteryOdometryStepsIsPutWhereTheLaserWas) {
+  std::map<Sweep, double> mean_error;  // rad, mean heading error over scans, summed over seeds
+  for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
+    for (const uint32_t seed : {42u, 43u, 44u}) mean_error[sweep] += RampDriveHeadingError(sweep, seed, 10, 0.002);
+  }
+  // Measured (three seeds, summed): no sweep 0.0025 rad, told 0.0026, untold
+  // 0.074; told, with the rates' line through two 10 ms steps, 0.0165.
+  EXPECT_LT(mean_error[Sweep::kTold], 1.5 * mean_error[Sweep::kNone]);
   EXPECT_LT(mean_error[Sweep::kTold], 0.1 * mean_error[Sweep::kUntold]);
 }
 
