@@ -350,14 +350,15 @@ Pose2 EkfSlam::OdometryPoseAt(Time stamp) const {
 }
 
 std::optional<ScanMotion> EkfSlam::RatesFromPoses(Time from, Time to, Time at) const {
-  // The marks from the last one at or before half a span before `from` to the
-  // first at or after half a span after `to`, or the newest where that has not
-  // arrived (it has to be past `to`), every step between with its rates.
+  // The marks from the last one at or before half a span before `from` (or
+  // the oldest kept, where that is no later than `from`) to the first at or
+  // after half a span after `to` (or the newest, where that is no earlier
+  // than `to`), every step between with its rates.
+  if (marks_.empty() || marks_.front().stamp > from || marks_.back().stamp < to) return std::nullopt;
   const Duration pad = Duration::FromSeconds(0.5 * (to - from).seconds());
   const auto after = std::upper_bound(marks_.begin(), marks_.end(), from - pad,
                                       [](Time u, const OdometryMark& m) { return u < m.stamp; });
-  if (after == marks_.begin() || marks_.back().stamp < to) return std::nullopt;
-  const ptrdiff_t first = (after - marks_.begin()) - 1;
+  const ptrdiff_t first = after == marks_.begin() ? 0 : (after - marks_.begin()) - 1;
   const OdometryMark* last = MarkAfter(to + pad);
   if (last == nullptr) last = &marks_.back();
   // Points; marks on one stamp (a log printed coarsely) can put `last` before `first`.

@@ -556,7 +556,7 @@ class EkfSlam : public SensorSink {
     double step_s = 0;       // s, the step's duration (0: the rates unknown)
   };
   std::vector<OdometryMark> marks_;  // the newest kOdometryMarks, in arrival order
-  static constexpr size_t kOdometryMarks = 32;
+  static constexpr size_t kOdometryMarks = 128;
   const OdometryMark* MarkAfter(Time t) const;  // the first mark at or after t, nullptr when none
   Pose2 X_OB_arrival_;  // odometry integrated in arrival order (ahead of X_OB_ while a scan is held)
   static constexpr double kOdometryExtrapolationS = 0.2;  // s; a scan further from the newest odometry is not moved

@@ -352,6 +352,15 @@ TEST(EkfSlam, ASweepOverManyJitteryOdometryStepsIsPutWhereTheLaserWas) {
   // 0.074; told, with the rates' line through two 10 ms steps, 0.0165.
   EXPECT_LT(mean_error[Sweep::kTold], 1.5 * mean_error[Sweep::kNone]);
   EXPECT_LT(mean_error[Sweep::kTold], 0.1 * mean_error[Sweep::kUntold]);
+  // At 500 Hz (0.4 ms of jitter) the sweep spans 34 steps and its window
+  // 51: measured no sweep 0.0008 rad, told 0.0012 (0.047 when the filter kept
+  // only the newest 32 messages, too few for the window).
+  double fast[2] = {};  // rad, [no sweep, told]
+  for (const uint32_t seed : {42u, 43u, 44u}) {
+    fast[0] += RampDriveHeadingError(Sweep::kNone, seed, 50, 0.0004);
+    fast[1] += RampDriveHeadingError(Sweep::kTold, seed, 50, 0.0004);
+  }
+  EXPECT_LT(fast[1], 2 * fast[0]);
 }
 
 // Two lasers on their own clocks: the rear scans 50 ms before the front, while
