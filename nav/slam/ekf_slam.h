@@ -575,7 +575,8 @@ class EkfSlam : public SensorSink {
   ScanMotion OdometryRates(Time from, Time to, Time at) const;
   // The rates fitted to the odometry poses over [from, to] padded by half
   // its length either side (the header), none where that holds fewer than
-  // kMinPoseFitSteps steps with rates or the newest odometry is before `to`.
+  // kMinPoseFitSteps steps with rates, or the odometry kept does not reach
+  // from `from` to `to`.
   std::optional<ScanMotion> RatesFromPoses(Time from, Time to, Time at) const;
   static constexpr int kMinPoseFitSteps = 3;
   std::optional<Time> primary_stamp_;          // of the newest primary scan
