@@ -121,6 +121,17 @@ TEST(Cli, DriveLapsRepeatTheWaypoints) {
   EXPECT_NE(zero.out.find("--laps"), std::string::npos);
 }
 
+// `--odometry-rate` sends the odometry at another rate (counted in
+// SlamPutsEachBeamOfASweepingLaserWhereItWasTaken); one that does not divide
+// the physics rate into whole steps is refused, and the message says so.
+TEST(Cli, DriveRefusesAnOdometryRateOffThePhysicsSteps) {
+  const Outcome d = Exec("drive --world corridor --start west --waypoints 6,1 --odometry-rate 33 --out " +
+                         testing::TempDir() + "/x.oml");
+  EXPECT_EQ(d.code, 1);
+  EXPECT_NE(d.out.find("odometry rate 33 Hz is not a whole fraction of the 100 Hz physics rate"), std::string::npos)
+      << d.out;
+}
+
 TEST(Cli, BadYamlNamesFileAndLine) {
   const std::string path = WriteTemp("bad_robot.yaml", "name: x\nbase:\n  wheels: 2\n");
   Outcome r = Exec("robot show --config " + path);

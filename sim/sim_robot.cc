@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace omnimerge::sim {
 namespace {
@@ -18,8 +19,10 @@ Result<int64_t> WholeRatio(double a, double b, const std::string& what) {
   const double r = a / b;
   const double k = std::round(r);
   if (!(k >= 1 && std::abs(r - k) < 1e-9 * std::max(1.0, k))) {
-    return InvalidArgument(what + ": physics rate / sensor rate = " + std::to_string(r) +
-                           " must be a whole number of physics steps");
+    char why[160];
+    std::snprintf(why, sizeof why, "%s rate %g Hz is not a whole fraction of the %g Hz physics rate (%.6g steps)",
+                  what.c_str(), b, a, r);
+    return InvalidArgument(why);
   }
   return static_cast<int64_t>(k);
 }
