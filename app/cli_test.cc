@@ -466,8 +466,8 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   using namespace omnimerge;
   // Summed over the three drives: on one lap the position error is mostly how
   // far the lap's heading drifts before its loop closes, which varies with the
-  // draw (seed 3 alone: 0.026 m put, 0.023 m as it came; docs/slam.md, "A base
-  // that ramps its speeds during the sweep").
+  // draw (seed 3 alone once measured 0.026 m put, 0.023 m as it came;
+  // docs/slam.md, "A base that ramps its speeds during the sweep").
   double rotation[3] = {}, position[3] = {}, consistent[3] = {};  // [put, as it came, put at 100 Hz]
   for (const int seed : {3, 4, 5}) {
     const std::string dir = testing::TempDir(), log = dir + "/sweep.oml", truth = dir + "/sweep.truth";
@@ -512,10 +512,10 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
       consistent[k] += j.at("run").at("map_consistency").at("mean_median_m").get<double>();
     }
   }
-  // Measured (summed): heading 0.48 against 2.05 degrees, position 0.052
+  // Measured (summed): heading 0.48 against 2.05 degrees, position 0.039
   // against 0.081 m, consistency 0.0236 against 0.0277 m. At 100 Hz: heading
-  // 0.51 degrees (1.35 with the rates' line through two 10 ms steps),
-  // consistency 0.0237 m (0.0248).
+  // 0.48 degrees (1.35 with the rates' line through two 10 ms steps),
+  // consistency 0.0236 m (0.0248).
   EXPECT_LT(rotation[0], 0.5 * rotation[1]);
   EXPECT_LT(position[0], position[1]);
   EXPECT_LT(consistent[0], consistent[1]);

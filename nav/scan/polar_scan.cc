@@ -17,7 +17,7 @@ constexpr double kMaxSweepS = 1.0;  // s, first beam to last: no scanning laser 
 
 void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std::vector<float>& ys,
                   const std::vector<float>& us, const PolarScan& dst, std::vector<float>* out_range,
-                  std::vector<int32_t>* out_segment);
+                  std::vector<int32_t>* out_segment, bool keep_ends = false);
 
 void FillTrig(PolarScan* s) {
   const int n = s->size();
@@ -236,10 +236,13 @@ namespace {
 
 // Pass 2 of a projection: src's points already in dst's frame (xs, ys) with
 // their fractional dst bins (us); consecutive points of a segment are joined
-// and the joining line sampled at the dst bearings it spans.
+// and the joining line sampled at the dst bearings it spans. With
+// `keep_ends`, a segment's line is also sampled up to half a bin beyond its
+// first and last points, so that a segment resampled on its own grid keeps
+// the bins of its ends (ApplyMotion).
 void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std::vector<float>& ys,
                   const std::vector<float>& us, const PolarScan& dst, std::vector<float>* out_range,
-                  std::vector<int32_t>* out_segment) {
+                  std::vector<int32_t>* out_segment, bool keep_ends) {
   const int n = dst.size();
   constexpr float kNone = std::numeric_limits<float>::infinity();  // 0 on return
   out_range->assign(n, kNone);
@@ -247,7 +250,7 @@ void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std:
   const float max_span = static_cast<float>(0.35 / dst.angle_increment);  // bins
   const float fn = static_cast<float>(n);
   const int m = src.size();
-  bool have_prev = false;
+  bool have_prev = false, prev_first = false;  // prev_first: the previous point began its segment
   float px = 0, py = 0, pu = 0;
   int32_t pseg = -1;
   for (int i = 0; i < m; ++i) {
@@ -257,7 +260,8 @@ void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std:
     }
     const float x = xs[i], y = ys[i], u = us[i];
     const int32_t seg = src.segment[i];
-    if (have_prev && seg == pseg) {
+    const bool joined = have_prev && seg == pseg;
+    if (joined) {
       float du = u - pu;
       if (dst.full_circle) {
         if (du < -fn / 2) du += fn;
@@ -266,8 +270,10 @@ void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std:
       if (du > 0 && du < max_span) {
         const float dx = x - px, dy = y - py;
         const float num = px * dy - py * dx;
-        int j0 = static_cast<int>(std::ceil(pu));
-        const int j1 = static_cast<int>(std::floor(pu + du));
+        const bool last = keep_ends && (i + 1 >= m || !src.Valid(i + 1) || src.segment[i + 1] != seg);
+        const float before = keep_ends && prev_first ? 0.5f : 0.0f, after = last ? 0.5f : 0.0f;
+        int j0 = static_cast<int>(std::ceil(pu - before));
+        const int j1 = static_cast<int>(std::floor(pu + du + after));
         for (int jj = j0; jj <= j1; ++jj) {
           int j = jj;
           if (dst.full_circle) {
@@ -287,6 +293,7 @@ void SamplePoints(const PolarScan& src, const std::vector<float>& xs, const std:
         }
       }
     }
+    prev_first = !joined;
     have_prev = true;
     px = x;
     py = y;
@@ -354,7 +361,7 @@ Result<PolarScan> ApplyMotion(PolarScan s, const LaserScan& scan, const ScanMoti
     cd = cd2, sd = sd2, chd = chd2, shd = shd2;
   }
   PolarScan out = s;
-  SamplePoints(s, xs, ys, us, s, &out.range, nullptr);
+  SamplePoints(s, xs, ys, us, s, &out.range, nullptr, /*keep_ends=*/true);
   for (float& v : out.range) {
     if (v > o.max_range_m || v < o.min_range_m) v = 0;
   }

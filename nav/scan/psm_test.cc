@@ -143,6 +143,33 @@ TEST(PrepareScan, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   }
 }
 
+// The resampling on the scan's own grid keeps every bin: a sweep of a base
+// that hardly moves (1 um/s, not still) comes out as the scan as it came, its
+// segments' end bins included. (They were lost where the bearing of a
+// segment's end point, computed again, fell a hair inside its bin: 2.8 % of
+// the bins of a simulated drive, and short segments whole, such as door
+// frames, which the steps along a corridor are measured on; docs/slam.md,
+// "A sweep's resampling kept every bin".)
+TEST(PrepareScan, ASweepResampledOnItsOwnGridKeepsEveryBin) {
+  for (unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    std::mt19937 rng(seed);
+    const PolygonRoom room = testing::RandomRoom(rng);
+    LaserModel m = testing::UrgFront();
+    m.time_increment = 0.1 / 1024;
+    const LaserScan scan = CastScan(room, {0.1, -0.2, 0.4 * seed}, m, rng);
+    const auto as_came = PrepareScan(scan);
+    const auto resampled = PrepareScan(scan, {}, {Pose2::Identity(), 1e-6, 0});
+    ASSERT_TRUE(as_came.ok() && resampled.ok());
+    EXPECT_EQ(resampled->valid, as_came->valid) << "seed " << seed;
+    int differ = 0;
+    for (int j = 0; j < as_came->size(); ++j) {
+      differ += as_came->Valid(j) != resampled->Valid(j) ||
+                std::abs(as_came->range[j] - resampled->range[j]) > 1e-4;
+    }
+    EXPECT_EQ(differ, 0) << "seed " << seed;
+  }
+}
+
 // A base ramping its speeds during the sweep (0.2 -> 0.6 m/s, 0 -> 1.2
 // rad/s): with the rates' change, each beam is put where the laser was; read
 // at the mean rates over the sweep, the beams of its start and end are off.

@@ -348,12 +348,12 @@ TEST(EkfSlam, ASweepOverManyJitteryOdometryStepsIsPutWhereTheLaserWas) {
   for (const Sweep sweep : {Sweep::kNone, Sweep::kTold, Sweep::kUntold}) {
     for (const uint32_t seed : {42u, 43u, 44u}) mean_error[sweep] += RampDriveHeadingError(sweep, seed, 10, 0.002);
   }
-  // Measured (three seeds, summed): no sweep 0.0025 rad, told 0.0026, untold
+  // Measured (three seeds, summed): no sweep 0.0025 rad, told 0.0022, untold
   // 0.074; told, with the rates' line through two 10 ms steps, 0.0165.
   EXPECT_LT(mean_error[Sweep::kTold], 1.5 * mean_error[Sweep::kNone]);
   EXPECT_LT(mean_error[Sweep::kTold], 0.1 * mean_error[Sweep::kUntold]);
   // At 500 Hz (0.4 ms of jitter) the sweep spans 34 steps and its window
-  // 51: measured no sweep 0.0008 rad, told 0.0012 (0.047 when the filter kept
+  // 51: measured no sweep 0.0008 rad, told 0.0014 (0.047 when the filter kept
   // only the newest 32 messages, too few for the window).
   double fast[2] = {};  // rad, [no sweep, told]
   for (const uint32_t seed : {42u, 43u, 44u}) {
