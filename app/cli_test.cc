@@ -523,4 +523,28 @@ TEST(Cli, SlamPutsEachBeamOfASweepingLaserWhereItWasTaken) {
   EXPECT_LT(consistent[2], 1.03 * consistent[0]);
 }
 
+// `--odometry-bias 0,0,-0.2`: the wheel distances say every turn is 25 %
+// larger than it was (a nominal wheel separation 20 % over the effective
+// one). The SLAM's estimate of the odometry's turn scale (nav/slam/
+// turn_scale.h), in the run's result, finds 0.8 from the scan-matched
+// steps of one lap (12-13 chunks of 0.5 rad, each off by the wheels' noise
+// over it, 1-3 %; measured 0.802, seeds 4 and 5 0.799 and 0.806). A bias
+// with a value missing or out of range is refused, named.
+TEST(Cli, SlamEstimatesTheTurnScaleOfOdometryThatOverReadsTurns) {
+  const std::string dir = testing::TempDir(), log = dir + "/biased.oml", truth = dir + "/biased.truth";
+  Outcome d = Exec(kG15Loop + " --seed 3 --laser-sweep --odometry-bias 0,0,-0.2 --out " + log + " --truth " + truth);
+  ASSERT_EQ(d.code, 0) << d.out;
+  const Outcome e = Exec("eval trajectory --log " + log + " --reference " + truth + " --json");
+  ASSERT_EQ(e.code, 0) << e.out;
+  const nlohmann::json j = nlohmann::json::parse(e.out.substr(e.out.find('{')));
+  EXPECT_NEAR(j.at("run").at("odometry_turn_scale").get<double>(), 0.8, 0.02) << j.at("run").dump();
+  EXPECT_GE(j.at("run").at("odometry_turn_scale_chunks").get<int>(), 4);
+  d = Exec("drive --world corridor --start west --waypoints 6,1 --odometry-bias 0,0 --out " + dir + "/x.oml");
+  EXPECT_EQ(d.code, 1);
+  EXPECT_NE(d.out.find("--odometry-bias: expected LEFT,RIGHT,SEPARATION"), std::string::npos) << d.out;
+  d = Exec("drive --world corridor --start west --waypoints 6,1 --odometry-bias 0,0.6,0 --out " + dir + "/x.oml");
+  EXPECT_EQ(d.code, 1);
+  EXPECT_NE(d.out.find("odometry biases must be in (-0.5, 0.5)"), std::string::npos) << d.out;
+}
+
 }  // namespace

@@ -134,6 +134,7 @@ struct DriveArgs {
   std::string laser_phase;  // s per laser, "A,B" (empty: every laser scans at t = 0 mod its period)
   double laser_rate_hz = sim::UrgOptions{}.rate_hz;  // Hz, scans per second of every laser
   double odometry_rate_hz = sim::OdometryNoise{}.rate_hz;  // Hz, odometry messages per second
+  std::string odometry_bias;  // "LEFT,RIGHT,SEPARATION", fractions (sim/odometry_model.h); empty = none
   double seconds = 60;
   uint64_t seed = 0;
   bool loop = false;
@@ -166,6 +167,16 @@ Status RunDrive(const DriveArgs& a) {
   sim::SimOptions sim_options{.seed = a.seed};
   sim_options.laser.rate_hz = a.laser_rate_hz;
   sim_options.odometry.rate_hz = a.odometry_rate_hz;
+  if (!a.odometry_bias.empty()) {
+    OM_ASSIGN_OR_RETURN(std::vector<double> b, ParseNumbers(a.odometry_bias, ',', "--odometry-bias"));
+    if (b.size() != 3) {
+      return InvalidArgument("--odometry-bias: expected LEFT,RIGHT,SEPARATION (fractions), got '" + a.odometry_bias +
+                             "'");
+    }
+    sim_options.odometry.bias_left = b[0];
+    sim_options.odometry.bias_right = b[1];
+    sim_options.odometry.bias_separation = b[2];
+  }
   sim_options.laser.sweep = a.laser_sweep;
   if (!a.laser_phase.empty()) {
     OM_ASSIGN_OR_RETURN(sim_options.laser_phase_s, ParseNumbers(a.laser_phase, ',', "--laser-phase"));
@@ -397,6 +408,8 @@ void Add(CommandContext& ctx) {
                 "of the 100 Hz physics)")->capture_default_str();
   d->add_option("--odometry-rate", drive->odometry_rate_hz, "Hz, odometry messages per second (a whole "
                 "fraction of the 100 Hz physics)")->capture_default_str();
+  d->add_option("--odometry-bias", drive->odometry_bias, "LEFT,RIGHT,SEPARATION: systematic scale errors of the "
+                "wheels and of the wheel separation (fractions, each in (-0.5, 0.5)); default none");
   d->add_flag("--laser-sweep", drive->laser_sweep, "beams taken one after another as the laser's mirror turns "
               "(67 ms per URG-04LX scan, each beam where the base then is); default: each scan from one pose");
   d->add_option("--out", drive->out, "run log to write (omnimerge log format)")->required();

@@ -180,6 +180,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
               {"step_bridges", st.step_bridges},
               {"step_sparse", st.step_sparse},
               {"place_closures", st.place_closures},
+              {"odometry_turn_scale", st.turn_scale},
+              {"odometry_turn_scale_chunks", st.turn_scale_chunks},
               {"match_failures", st.match_failures},
               {"ekf_seconds", ekf_s}};
   if (!a.graph_options.empty()) run.info["graph_options"] = a.graph_options;

@@ -23,7 +23,14 @@ void AddWheelTravel(const OdometryNoise& n, double b, double dl, double dr, Rng*
     ml += n.sigma_left * std::sqrt(std::abs(dl)) * rng->Normal();
     mr += n.sigma_right * std::sqrt(std::abs(dr)) * rng->Normal();
   }
-  double dtheta = (mr - ml) / (b * (1 + n.bias_separation));
+  if (n.bias_separation != 0) {
+    // The separation error as a reader of the wheel distances with the
+    // nominal separation b sees it: their difference scaled.
+    const double d = 0.5 * (ml + mr), half = 0.5 * (mr - ml) / (1 + n.bias_separation);
+    ml = d - half;
+    mr = d + half;
+  }
+  double dtheta = (mr - ml) / b;
   if (n.noise) dtheta += n.sigma_separation * std::sqrt(std::abs((dr - dl) / b)) * rng->Normal();
   const double d = 0.5 * (ml + mr);
   const double mid = s->X_OB.theta + 0.5 * dtheta;

@@ -17,6 +17,10 @@
 // grows with the angle turned (sigma_separation in sqrt(rad)). bias_* are the
 // optional systematic errors (wheel radius and separation calibration).
 // The pose X_OB integrates (d = (dL' + dR') / 2) along the mid-step heading.
+// The wheel distances the odometry messages carry are dL', dR' with the
+// separation bias folded in (their difference divided by 1 + bias_separation,
+// their mean kept), so a reader with the nominal b turns as X_OB does; the
+// separation noise nb is in X_OB only.
 //
 // (Noise variances scale with the TRUE travel, so a straight run gets no
 // separation noise and the statistics are exact.) Expected drift of a straight

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "sim/odometry_model.h"
 #include "sim/simple_geometry.h"
 #include "sim/sim_robot.h"
 
@@ -113,6 +114,22 @@ TEST(OdometryModel, SystematicBiasShowsAsTheAnalyticHeadingError) {
   for (int i = 0; i < 100; ++i) robot.Step();
   // dtheta = (dR - 1.02 dL) / b per step, dL = dR = 1 m in total.
   EXPECT_NEAR(robot.state().odometry.X_OB.theta, -0.02 * 1.0 / 0.33, 1e-4);
+}
+
+// A separation 20 % over the effective one turns every heading increment
+// 1 / 0.8 = 1.25 times too far, and the wheel distances the messages carry
+// say so to a reader with the nominal separation; their mean (the travel)
+// is untouched.
+TEST(OdometryModel, SeparationBiasReachesTheReportedWheelDistances) {
+  const OdometryNoise n{.bias_separation = -0.2, .noise = false};
+  const double b = RobotDescription{}.base.wheel_base_m;
+  OdometryState s;
+  Rng rng(1);
+  for (int i = 0; i < 50; ++i) AddWheelTravel(n, b, 0.003, 0.007, &rng, &s);  // 0.5 m, 0.2 / b rad
+  const double turned = 50 * 0.004 / b;
+  EXPECT_NEAR(s.X_OB.theta, 1.25 * turned, 1e-12);
+  EXPECT_NEAR((s.right_m - s.left_m) / b, s.X_OB.theta, 1e-12);
+  EXPECT_NEAR(0.5 * (s.left_m + s.right_m), 0.25, 1e-12);
 }
 
 }  // namespace

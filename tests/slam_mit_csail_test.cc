@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <optional>
 #include <random>
 #include <variant>
@@ -95,6 +96,48 @@ TEST(SlamMitCsail, EkfAndPoseGraphBeatTheRbpfOnTheRelationsMetric) {
   EXPECT_LT(p.loops.translational_error_mean, 2 * p.local.translational_error_mean);
   EXPECT_LT(p.all.rotational_error_mean_deg, 1.0);
   EXPECT_GT(g->loop_edges, 0);
+}
+
+// The odometry's turn scale (turn_scale.h) estimated from the scan-matched
+// steps, against the one the relations give: the least-squares slope of the
+// local relations' rotations over the odometry's turn between their two
+// scans. The relations' rotations were turned by hand in 0.25 degree steps
+// and the odometry is stale and jumping (docs/slam.md), 0.085 rad rms about
+// the slope over 1044 relations: its standard error is about 0.011. The
+// estimate (the newest 64 chunks of 0.5 rad, the log's last 40 %) must
+// agree within three of them. Measured: the slope 0.976 +- 0.011, the
+// estimate 0.963; a weighted median per step rather than per chunk read 0.81.
+TEST(SlamMitCsail, TheOdometrysTurnScaleAgreesWithTheRelations) {
+  auto rel = ReadRelations(kRelations);
+  auto slam = EkfSlam::Create(LaserLogSlamOptions(/*for_pose_graph=*/true));
+  auto robot = app::OpenRecordedRun(kLog);
+  ASSERT_TRUE(rel.ok() && slam.ok() && robot.ok());
+  ASSERT_TRUE(app::ReplayAll(**robot, *slam).ok());
+  std::map<int64_t, double> heading;  // odometry heading (rad) at each scan, by stamp in us
+  for (const ScanNode& n : slam->nodes()) heading[std::llround(n.stamp.seconds() * 1e6)] = n.X_OB.theta;
+  const auto at = [&](double t) -> std::optional<double> {
+    const auto it = heading.lower_bound(std::llround(t * 1e6) - 10);  // relation stamps are within 5 us
+    if (it == heading.end() || std::abs(it->first - t * 1e6) > 10) return std::nullopt;
+    return it->second;
+  };
+  double sxy = 0, sxx = 0, syy = 0;
+  int n = 0;
+  for (const Relation& r : *rel) {
+    const auto a = at(r.t1), b = at(r.t2);
+    if (std::abs(r.t2 - r.t1) > 2 || !a || !b) continue;
+    const double x = NormalizeAngle(*b - *a), y = r.delta.theta;
+    sxy += x * y, sxx += x * x, syy += y * y, ++n;
+  }
+  ASSERT_GT(n, 1000);
+  const double slope = sxy / sxx;
+  const double residual_rms = std::sqrt((syy - slope * sxy) / (n - 1));
+  const double standard_error = residual_rms / std::sqrt(sxx);
+  const EkfSlamStats& st = slam->stats();
+  std::printf("turn scale: relations %.4f +- %.4f (%d relations), estimated %.4f from %lld chunks\n", slope,
+              standard_error, n, st.turn_scale, static_cast<long long>(st.turn_scale_chunks));
+  EXPECT_EQ(st.turn_scale_chunks, TurnScaleOptions{}.window);
+  EXPECT_NEAR(st.turn_scale, slope, 3 * standard_error);
+  EXPECT_LT(standard_error, 0.02);
 }
 
 // A robot standing still: the log with the robot halted at scan 1000 for

@@ -103,6 +103,7 @@ Status EkfSlamOptions::Validate() const {
   if (!(pair_max_dt_s > 0)) return InvalidArgument("slam: pair_max_dt must be > 0");
   if (active_max_references < 0) return InvalidArgument("slam: active_max_references must be >= 0");
   OM_RETURN_IF_ERROR(place.Validate());
+  OM_RETURN_IF_ERROR(turn_scale.Validate());
   if (place_checks < 1 || place_min_hits < 1 || place_margin < 0 || place_iterations < 1) {
     return InvalidArgument("slam: place_checks, place_min_hits and place_iterations must be >= 1, place_margin >= 0");
   }
@@ -150,7 +151,7 @@ Result<EkfSlam> EkfSlam::Create(const EkfSlamOptions& options) {
 }
 
 EkfSlam::EkfSlam(const EkfSlamOptions& options)
-    : options_(options), psm_(options.psm), steps_(options.steps) {
+    : options_(options), psm_(options.psm), steps_(options.steps), turn_scale_(options.turn_scale) {
   Reserve(3 + 3 * 64);
   x_.setZero();
   P_.setZero();
@@ -413,13 +414,22 @@ ScanMotion EkfSlam::OdometryRates(Time from, Time to, Time at) const {
   return motion;
 }
 
+Pose2 EkfSlam::CalibratedTurn(const Pose2& X_B1B2) const {
+  if (!options_.calibrate_turn_scale || !turn_scale_.calibrated()) return X_B1B2;
+  return {X_B1B2.x, X_B1B2.y, turn_scale_.scale() * X_B1B2.theta};
+}
+
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
   // The rates about the sweep's middle, at the stamp.
   const double sweep = scan.ranges.empty() ? 0 : scan.BeamTime(scan.ranges.size() - 1);
   ScanMotion motion = OdometryRates(scan.stamp, scan.stamp + Duration::FromSeconds(sweep), scan.stamp);
+  if (options_.calibrate_turn_scale && turn_scale_.calibrated()) {
+    motion.turn_radps *= turn_scale_.scale();
+    motion.turn_accel_radps2 *= turn_scale_.scale();
+  }
   // (X_OB_ and the pose at a stamp on the newest message are the same sums:
   // their difference is rounding, which PrepareScan takes as no motion.)
-  motion.X_BB0 = X_OB_.Between(X_OB);
+  motion.X_BB0 = CalibratedTurn(X_OB_.Between(X_OB));
   return motion;
 }
 
@@ -805,6 +815,13 @@ void EkfSlam::ProcessScan(Time stamp, const PolarScan& scan) {
       if (!st.matched) ++stats_.step_fallbacks;
       if (st.bridged) ++stats_.step_bridges;
       if (st.sparse) ++stats_.step_sparse;
+      if (st.matched && !st.bridged && !st.sparse) {
+        turn_scale_.Add(X_OB_last_node_.Between(X_OB_).theta, st.X_PC.theta);
+      } else {
+        turn_scale_.Break();
+      }
+      stats_.turn_scale = turn_scale_.scale();
+      stats_.turn_scale_chunks = turn_scale_.samples();
       PredictStep(st.X_PC, st.covariance);
       step_m = TranslationDistance(st.X_PC, Pose2::Identity());
     }
@@ -1184,7 +1201,7 @@ void EkfSlam::ProcessPair(const LaserScan& primary, const LaserScan& secondary) 
   const Pose2 X_OBp = OdometryPoseAt(primary.stamp), X_OBs = OdometryPoseAt(secondary.stamp);
   const ScanMotion mp = MotionOf(primary, X_OBp);
   ScanMotion ms = MotionOf(secondary, X_OBs);
-  ms.X_BB0 = mp.X_BB0 * X_OBp.Between(X_OBs);
+  ms.X_BB0 = mp.X_BB0 * CalibratedTurn(X_OBp.Between(X_OBs));
   auto c = CombineScans({&primary, &secondary}, options_.prep, 0, {mp, ms});
   if (!c.ok()) {  // one of them is broken (no beams, bad geometry): the primary alone, if it is good
     ++stats_.scans_ignored;

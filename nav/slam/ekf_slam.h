@@ -208,6 +208,16 @@
 // far more; the fit averages them (docs/slam.md, "Odometry faster than the
 // laser"). 10 Hz odometry has 2 steps there and keeps the line.
 // The rear scan of a pair is X_BB0p X_BpBs.
+// The odometry's turns in all of this (the turn rate and its change, the
+// turn of X_BB0 and of X_BpBs) are scaled by its turn scale, estimated from
+// the scan-matched steps (nav/slam/turn_scale.h; with scan_prediction, when
+// `calibrate_turn_scale`): a wheel separation off by 20 % turned the sweeps
+// and the pairs by 25 % of their turn too much or too little (the simulated
+// 3-lap drive, graph: heading 0.16 -> 0.086 degrees rms, 0.074 with exact
+// turns; the pair 50 ms apart 0.13 -> 0.075, 0.061 exact; docs/slam.md, "The
+// odometry's turn scale, estimated from the steps"). The prediction and the
+// steps' odometry guess keep the odometry as it is (PSM corrects the turn of
+// a step; on MIT a guess scaled by 0.8 changed the relations by 0.03 mm).
 #pragma once
 
 #include <Eigen/Core>
@@ -222,6 +232,7 @@
 #include "nav/slam/place_match.h"
 #include "nav/slam/scan_odometry.h"
 #include "nav/slam/trajectory.h"
+#include "nav/slam/turn_scale.h"
 #include "robot/sensor_sink.h"
 
 namespace omnimerge::nav {
@@ -290,6 +301,9 @@ struct EkfSlamOptions {
                                        // for the EKF alone)
   double max_seen_through = 0.15;      // fraction; an observation whose scans see through each other
                                        // more is refused (see above)
+  bool calibrate_turn_scale = true;    // scan_prediction: the odometry's turns scaled by the turn scale
+                                       // estimated from the steps, for the scans' motion (see above)
+  TurnScaleOptions turn_scale;
 
   Status Validate() const;
   template <typename V>
@@ -327,6 +341,8 @@ struct EkfSlamOptions {
     v("place_recent_path", place_recent_path_m, "m");
     v("place_recent_gate", place_recent_gate_chi2, "chi2");
     v("unique_loop_reobservations", unique_loop_reobservations, "bool");
+    v("calibrate_turn_scale", calibrate_turn_scale, "bool");
+    v("turn_scale", turn_scale, "turn scale estimate");
   }
 };
 
@@ -392,6 +408,8 @@ struct EkfSlamStats {
   int64_t step_bridges = 0;        // scan_prediction steps matched across an outlier scan
   int64_t step_sparse = 0;         // scan_prediction steps matched on fewer points (scan_odometry.h)
   int64_t place_closures = 0;      // place-search hypotheses confirmed and tried (place_search)
+  double turn_scale = 1;           // the odometry's turn scale estimated (1: none; turn_scale.h) ...
+  int64_t turn_scale_chunks = 0;   // ... from this many chunks of steps (the newest window)
   std::map<std::string, int64_t> match_failures;  // outcome name -> count
 };
 
@@ -507,6 +525,10 @@ class EkfSlam : public SensorSink {
   PolarScanMatcher psm_;
   ScanStepMatcher steps_;
   std::optional<PolarScan> last_scan_;   // scan_prediction: the previous processed scan
+  TurnScaleEstimator turn_scale_;        // scan_prediction: the odometry's turn scale from the steps
+  // X_B1B2 of the odometry with its turn scaled by the estimate (when
+  // calibrate_turn_scale; the translation as it is).
+  Pose2 CalibratedTurn(const Pose2& X_B1B2) const;
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;  // capacity-sized; the top-left n_ x n_ block is live (P0 outside A when compressed)
   struct Active {        // compressed updates (header); blocks are 3 states, the robot's first

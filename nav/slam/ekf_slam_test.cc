@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <map>
@@ -58,9 +59,13 @@ enum class Sweep {
 // when given, runs after step k's scans. With the rear laser leading, each
 // step is driven as two halves with an odometry message each. A sweeping
 // scan (front and rear together only) is fed before the odometry of the step
-// it is taken in, as a laser sends it 67 ms into the step.
+// it is taken in, as a laser sends it 67 ms into the step. The encoders
+// report the difference of the two wheels' travel `turn_scale_error` times
+// what it is (their mean as it is): a wheel separation that is not the one
+// the filter reads them with.
 Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, Rear rear,
-              const std::function<void(int)>& after_step = nullptr, Sweep sweep = Sweep::kNone) {
+              const std::function<void(int)>& after_step = nullptr, Sweep sweep = Sweep::kNone,
+              double turn_scale_error = 1) {
   std::mt19937 rng(seed);
   const WheelNoise& wn = slam.options().odometry;
   std::normal_distribution<double> N(0, 1);
@@ -78,6 +83,11 @@ Drive RunLoop(EkfSlam& slam, const PolygonRoom& room, int laps, uint32_t seed, R
     double dl = ds - dth * nb / 2, dr = ds + dth * nb / 2;
     dl += N(rng) * std::sqrt(wn.left_var_per_m * std::abs(dl));
     dr += N(rng) * std::sqrt(wn.right_var_per_m * std::abs(dr));
+    if (turn_scale_error != 1) {
+      const double mean = (dl + dr) / 2, half = turn_scale_error * (dr - dl) / 2;
+      dl = mean - half;
+      dr = mean + half;
+    }
     const double mds = (dl + dr) / 2, mdth = (dr - dl) / b;
     odo = odo * Pose2{mds * std::cos(mdth / 2), mds * std::sin(mdth / 2), mdth};
     Odometry o;
@@ -240,6 +250,47 @@ TEST(EkfSlam, ASweepingScanIsPutWhereTheLaserWasAtItsStamp) {
   // Measured (four seeds, summed): no sweep 0.075 m, told 0.069 m, untold 0.285 m.
   EXPECT_LT(mean_error[Sweep::kTold], 1.3 * mean_error[Sweep::kNone]);
   EXPECT_GT(mean_error[Sweep::kUntold], 2 * mean_error[Sweep::kTold]);
+}
+
+// Odometry that reads every turn 25 % too far (a wheel separation 20 % under
+// the one the filter reads the wheels with), three laps of the loop: a
+// sweeping scan taken while the base turns on the spot at 0.87 rad/s is read
+// over 66.5 ms as turning 0.014 rad more than it did, 2.5 cm at 1.8 m on its
+// last beam. With the
+// turn scale estimated from the scan-matched steps (turn_scale.h) the scans
+// are put where they were taken about as well as with exact turns.
+TEST(EkfSlam, ASweepWithOdometryThatOverReadsTurnsIsPutWhereTheLaserWas) {
+  double heading[3] = {};  // rad, mean over scans and seeds: [exact turns, over-read, over-read and estimated]
+  const double truth_scale = 1 / 1.25;
+  for (const uint32_t seed : {42u, 43u, 44u}) {
+    for (int c = 0; c < 3; ++c) {
+      EkfSlamOptions o = TestOptions(true);
+      o.scan_prediction = true;
+      o.calibrate_turn_scale = c == 2;
+      auto slam = EkfSlam::Create(o);
+      ASSERT_TRUE(slam.ok());
+      const Drive d = RunLoop(*slam, LoopRoom(), 3, seed, Rear::kWithFront, nullptr, Sweep::kTold, c == 0 ? 1 : 1.25);
+      slam->EndOfInput();
+      ASSERT_EQ(slam->nodes().size(), d.truth.size());
+      double sum = 0;
+      for (size_t k = 0; k < d.truth.size(); ++k) {
+        sum += RotationDistance(slam->nodes()[k].X_MB, d.start.Between(d.truth[k]));
+      }
+      heading[c] += sum / d.truth.size() / 3;
+      // The estimate (on in every run; applied only in the third): each
+      // chunk's ratio is off by the wheel noise over its 0.5 rad (2.5 %).
+      EXPECT_NEAR(slam->stats().turn_scale, c == 0 ? 1.0 : truth_scale, 0.03) << "seed " << seed << " run " << c;
+      EXPECT_GE(slam->stats().turn_scale_chunks, 16);
+    }
+  }
+  // Measured (mean of three seeds): exact turns 0.00217 rad, over-read
+  // 0.00354, estimated 0.00257 (the scale estimated 0.795-0.806 and, with
+  // exact turns, 0.986-1.007); the rest of the gap is the scans before the
+  // first 4 chunks (2 rad of turning) and the references they left.
+  std::printf("mean heading error: exact turns %.5f, over-read %.5f, over-read and estimated %.5f rad\n",
+              heading[0], heading[1], heading[2]);
+  EXPECT_LT(heading[2], 0.8 * heading[1]);
+  EXPECT_LT(heading[2], 1.3 * heading[0]);
 }
 
 // A base whose turn rate ramps at 4 rad/s^2, up and down between -0.8 and

@@ -23,8 +23,8 @@
 // subsampled Intel and ACES logs) a corridor matched as "no motion" overlaps
 // the previous scan more, and fits better, than the true 1 m step, which the
 // odometry gets within 5 cm; the residual alone picked the wrong one in 15 % of
-// the steps. The gate is wide enough for the MIT log's rotation over-reported
-// by 25 %.
+// the steps. The gate is wide enough for the MIT log's step rotations
+// over-reported by 25 % (its lagging odometry, not its wheels: turn_scale.h).
 // Selection (`select_by_odometry`, on by default, off for the EKF that feeds
 // the pose graph in LaserLogSlamOptions): of the matches inside the gate the one minimising
 // (residual / `select_residual_sigma_m`)^2 + (distance from the odometry /
