@@ -163,6 +163,14 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
   run.poses = run.slam->MapTrajectory();
   run.loops = EkfLoopClosures(*run.slam, run.poses);
   const nav::EkfSlamStats& st = run.slam->stats();
+  // A turn scale off by more than 5 % says the wheel separation the odometry
+  // is read with is not the robot's (nav/slam/turn_scale.h).
+  if (st.turn_scale_chunks > 0 && std::abs(st.turn_scale - 1) > 0.05) {
+    spdlog::info("the odometry turns {:.1f} % too {} (turn scale {:.3f} from {} turns of 0.5 rad measured by the "
+                 "scans): check the wheel separation it is read with",
+                 100 * std::abs(1 / st.turn_scale - 1), st.turn_scale < 1 ? "far" : "little", st.turn_scale,
+                 st.turn_scale_chunks);
+  }
   run.info = {{"backend", a.backend},
               {"scans", st.scans},
               {"scans_ignored", st.scans_ignored},
