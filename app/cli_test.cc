@@ -432,14 +432,16 @@ TEST(Cli, SlamReadsTheRearLaserOfACarmenLogAndCombinesIt) {
   const auto [own, own_out] = slam(log, "");
   const auto [carmen, carmen_out] = slam(dir + "/rear.clf", both);
   const auto front_only = slam(dir + "/front.clf", front).first;
-  // --lasers laser_front: the rear scans left out, the map of the front lines alone (the rear lines'
-  // odometry poses are still read: a micrometre).
+  // --lasers laser_front: the rear scans left out, the map of the front lines alone. The rear lines'
+  // odometry poses are still read, micrometres off the front's a step, and the graph's odometry edges,
+  // at 0.05 of their nominal sigma on this simulated odometry (pose_graph.h), carry that into the map:
+  // measured 0.2 mm at the end (under 0.1 mm at the nominal sigma).
   Outcome f = Exec("slam --log " + dir + "/rear.clf --out " + dir + "/rear_front_only --lasers laser_front");
   EXPECT_EQ(f.code, 0) << f.out;
   const nlohmann::json front_by_option = ReadResult(dir + "/rear_front_only");
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(front_by_option.at("final_pose").at(k).get<double>(), front_only.at("final_pose").at(k).get<double>(),
-                1e-4);
+                1e-3);
   }
   EXPECT_NE(carmen_out.find("rear laser's (ROBOTLASER2 lines)"), std::string::npos) << carmen_out;
   EXPECT_EQ(carmen.at("scans").get<int64_t>(), own.at("scans").get<int64_t>());
@@ -545,6 +547,43 @@ TEST(Cli, SlamEstimatesTheTurnScaleOfOdometryThatOverReadsTurns) {
   d = Exec("drive --world corridor --start west --waypoints 6,1 --odometry-bias 0,0.6,0 --out " + dir + "/x.oml");
   EXPECT_EQ(d.code, 1);
   EXPECT_NE(d.out.find("odometry biases must be in (-0.5, 0.5)"), std::string::npos) << d.out;
+}
+
+// The simulator's odometry (0.005 m/sqrt(m) per wheel: under a millimetre
+// over a 3.7 cm step) is far better than the odometry-translation edges'
+// nominal sigma (0.05 m + 5 % of the step); the graph scales that sigma by
+// the odometry's spread about its well-measured steps (pose_graph.h). The
+// spread is the odometry's and PSM's together, about 1.6 mm a step: a factor
+// near 0.03. With it, one lap each of seeds 3, 4 and 5 lands nearer the
+// drive's truth than with the nominal sigma (measured summed: 0.0337
+// against 0.0404 m; six seeds, each one better).
+TEST(Cli, TheGraphWeighsTheOdometryByItsMeasuredSpread) {
+  const std::string dir = testing::TempDir(), nominal = dir + "/nominal_odometry.yaml";
+  {
+    std::ofstream f(nominal);
+    f << "estimate_odometry_edge_sigma: false\nodometry_edge_huber_sigma: 0\n";
+  }
+  double position[2] = {};  // m, summed: [nominal, estimated]
+  for (const int seed : {3, 4, 5}) {
+    const std::string log = dir + "/spread.oml", truth = dir + "/spread.truth";
+    const Outcome d = Exec(kG15Loop + " --seed " + std::to_string(seed) + " --out " + log + " --truth " + truth);
+    ASSERT_EQ(d.code, 0) << d.out;
+    for (int k = 0; k < 2; ++k) {
+      const Outcome e = Exec("eval trajectory --log " + log + " --reference " + truth + " --json" +
+                             (k == 0 ? " --graph-options " + nominal : std::string()));
+      ASSERT_EQ(e.code, 0) << e.out;
+      const nlohmann::json j = nlohmann::json::parse(e.out.substr(e.out.find('{')));
+      position[k] += j.at("ate_rmse_m").get<double>();
+      const double factor = j.at("run").at("graph").at("odometry_edge_factor").get<double>();
+      if (k == 0) {
+        EXPECT_EQ(factor, 1.0);
+      } else {
+        EXPECT_GT(factor, 0.02) << "seed " << seed;
+        EXPECT_LT(factor, 0.06) << "seed " << seed;
+      }
+    }
+  }
+  EXPECT_LT(position[1], 0.95 * position[0]);
 }
 
 }  // namespace

@@ -216,7 +216,8 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     run.info["graph"] = {
         {"odometry_edges", g.odometry_edges}, {"observation_edges", g.observation_edges},
         {"step_edges", g.step_edges}, {"bridged_steps", g.bridged_steps}, {"sparse_steps", g.sparse_steps},
-        {"odometry_translation_edges", g.odometry_translation_edges}, {"loop_edges", g.loop_edges},
+        {"odometry_translation_edges", g.odometry_translation_edges},
+        {"odometry_edge_factor", g.odometry_edge_factor}, {"loop_edges", g.loop_edges},
         {"loop_edges_removed", g.loop_edges_removed}, {"loop_observations_left_out", g.loop_observations_left_out},
         {"graph_runs", g.graph_runs}, {"graph_run_kept", g.graph_run_kept}, {"node_gap", g.node_gap},
         {"observation_edges_removed", g.observation_edges_removed}, {"rounds", g.rounds},

@@ -25,6 +25,8 @@ namespace {
 // rad^2: the variance of a quantity an edge says nothing about (the rotation
 // of an odometry-translation edge).
 constexpr double kNoInformationVar = 1e6;
+constexpr int kMinOdometryFactorSteps = 20;  // well-measured steps needed to scale the odometry edges
+constexpr double kOdometryFactorScaledBelow = 0.25;  // the spread's factor is used as it is below this
 
 // A loop or place match whose scans see through each other (more than
 // loop_max_seen_through of their points) is no match: nav/scan/polar_scan.h.
@@ -259,6 +261,9 @@ Status PoseGraphOptions::Validate() const {
   if (!(odometry_edge_sigma_m >= 0) || !(odometry_edge_sigma_per_m >= 0)) {
     return InvalidArgument("pose graph: odometry edge sigmas must be >= 0");
   }
+  if (!(odometry_edge_min_factor > 0 && odometry_edge_min_factor <= 1) || !(odometry_edge_huber_sigma >= 0)) {
+    return InvalidArgument("pose graph: need odometry_edge_min_factor in (0, 1] and odometry_edge_huber_sigma >= 0");
+  }
   return Status::Ok();
 }
 
@@ -279,9 +284,13 @@ bool LoopObservation(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
 }
 
 // The loss of an edge in the graph: Cauchy on robust edges (loops, robust
-// observations), Huber or none (plain least squares) on the others.
+// observations), Huber on scaled odometry-translation edges, Huber or none
+// (plain least squares) on the others.
 std::unique_ptr<ceres::LossFunction> EdgeLoss(const PoseGraphInput::Edge& e, const PoseGraphOptions& o) {
   if (e.robust) return std::make_unique<ceres::CauchyLoss>(o.loop_cauchy_sigma);
+  if (e.odometry && o.odometry_edge_huber_sigma > 0) {
+    return std::make_unique<ceres::HuberLoss>(o.odometry_edge_huber_sigma);
+  }
   if (o.huber_sigma > 0) return std::make_unique<ceres::HuberLoss>(o.huber_sigma);
   return nullptr;
 }
@@ -739,6 +748,12 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   // poses would carry its own mistakes into the start of the optimisation).
   ScanStepMatcher matcher(o.steps);
   int odometry = 0, steps = 0, bridged = 0, sparse = 0, odometry_translations = 0, merged = 0;
+  struct OdometryStep {
+    int a, b;          // graph nodes
+    Pose2 odom, step;  // the odometry's and the matched step's b in a's frame
+    bool weak;         // a corridor, bridged or sparse step: not a measure of the odometry's error
+  };
+  std::vector<OdometryStep> odometry_steps;
   Eigen::Matrix3d merged_cov = Eigen::Matrix3d::Zero();  // of the steps merged into the last graph node
   in.initial.push_back(nodes[0].X_MB);
   const auto joined = [&](int k) { return scan_of_node[node_of[k]] != k; };  // scan k is not a node of its own
@@ -785,11 +800,36 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
     merged_cov.setZero();
     in.initial.push_back(in.initial[a] * X_AI);
     if (s.matched && s.odometry_trusted && o.odometry_edge_sigma_m > 0) {
-      const double sd = o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(odom_AI.x, odom_AI.y);
-      const Eigen::Matrix3d c = Eigen::Vector3d(sd * sd, sd * sd, kNoInformationVar).asDiagonal();
-      in.edges.push_back({a, b, odom_AI, c, false});
-      ++odometry_translations;
+      odometry_steps.push_back({a, b, odom_AI, X_AI, s.corridor || s.bridged || s.sparse});
     }
+  }
+  // The odometry-translation edges, their sigma scaled by how far the
+  // odometry is from the well-measured steps (header).
+  double odometry_factor = 1;
+  if (o.estimate_odometry_edge_sigma) {
+    std::vector<double> z;  // per axis, the odometry's distance from the step over the edge's nominal sigma
+    for (const OdometryStep& k : odometry_steps) {
+      if (k.weak) continue;
+      const double sd = o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(k.odom.x, k.odom.y);
+      z.push_back(std::abs(k.odom.x - k.step.x) / sd);
+      z.push_back(std::abs(k.odom.y - k.step.y) / sd);
+    }
+    if (static_cast<int>(z.size()) >= 2 * kMinOdometryFactorSteps) {
+      std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+      // On quarter octaves: a micrometre in the input must not move the map.
+      double f = 1.4826 * z[z.size() / 2];
+      if (f > 0) f = std::exp2(std::round(4 * std::log2(f)) / 4);
+      // Within 4x of the nominal sigma the nominal holds, from 2x on wholly (header).
+      if (f > kOdometryFactorScaledBelow) f = 4 * f * f;
+      odometry_factor = std::clamp(f, o.odometry_edge_min_factor, 1.0);
+    }
+  }
+  for (const OdometryStep& k : odometry_steps) {
+    const double sd = odometry_factor *
+                      (o.odometry_edge_sigma_m + o.odometry_edge_sigma_per_m * std::hypot(k.odom.x, k.odom.y));
+    const Eigen::Matrix3d c = Eigen::Vector3d(sd * sd, sd * sd, kNoInformationVar).asDiagonal();
+    in.edges.push_back({k.a, k.b, k.odom, c, false, false, odometry_factor < 1});
+    ++odometry_translations;
   }
   int observations = 0;
   if (o.observation_edges) {
@@ -826,6 +866,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const EkfSlam& slam, const PoseGraphOp
   res.bridged_steps = bridged;
   res.sparse_steps = sparse;
   res.odometry_translation_edges = odometry_translations;
+  res.odometry_edge_factor = odometry_factor;
   res.observation_edges = observations;
   res.scans_merged = merged;
   return res;

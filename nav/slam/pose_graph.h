@@ -12,7 +12,25 @@
 //     sees poorly and can get confidently wrong, is also held by the wheels
 //     (ACES, walking a corridor back with a person keeping pace 1.2-1.8 m
 //     ahead: steps matched 0.14-0.22 m short at 0.02-0.06 m sigma; over 60
-//     noise draws the median map 0.271 -> 0.247 m rms, docs/slam.md);
+//     noise draws the median map 0.271 -> 0.247 m rms, docs/slam.md). That
+//     sigma is scaled (`estimate_odometry_edge_sigma`) by the odometry's
+//     spread about the steps: f = 1.4826 times the median, over the steps
+//     that measure it (matched, trusted; not corridors, bridged or sparse;
+//     20 at least) and both axes, of |odometry - step| over the nominal
+//     sigma, on quarter octaves (a micrometre in the input must not move the
+//     map); f as it is up to 0.25, 4 f^2 above (1 from 0.5 on), clamped to
+//     [`odometry_edge_min_factor`, 1]. The nominal sigma was chosen on
+//     ACES's noisy odometry, whose spread is 0.6-0.8 of it: scaled there, the
+//     draws went either way (30 draws 0.1914 -> 0.2042 m, one of them 0.53
+//     -> 1.00 m). The simulator's odometry is 0.03 of it, and PSM's steps
+//     along a corridor whose doors are a few metres apart came out 1-4 %
+//     short (their answer stays where its start put it along the track:
+//     psm.h, the pseudo-inverse). A scaled edge takes a Huber loss at
+//     `odometry_edge_huber_sigma`, which bounds the pull of the steps where
+//     the odometry is far off anyway (MIT's odometry lags: f 0.18, and
+//     as least squares its relations went 0.02713 -> 0.02799 m, with the
+//     loss 0.02717). Measured: docs/slam.md, "The odometry's weight in the
+//     graph, measured".
 //   - the EKF's accepted PSM observations (node in the frame of the node that
 //     took the reference scan), robust like the loop edges below unless
 //     `robust_observations` is off (the EKF's own gate lets wrong matches
@@ -249,6 +267,10 @@ struct PoseGraphOptions {
   double odometry_floor_var = 1e-6;   // m^2 / rad^2 added to wheel-odometry fallback edges
   double odometry_edge_sigma_m = 0.05;      // m per axis, base of the odometry-translation edges (0 = none)
   double odometry_edge_sigma_per_m = 0.05;  // m per axis per m of step, added to the base
+  bool estimate_odometry_edge_sigma = true; // that sigma scaled by the odometry's spread about the steps
+                                            // (header; false: as it is) ...
+  double odometry_edge_min_factor = 0.02;   // ... by this factor at least (and 1 at most)
+  double odometry_edge_huber_sigma = 2.0;   // sigmas; their Huber loss (0 = plain least squares)
   bool gate_loop_observations = true;  // the EKF's loop observations enter like loop matches, see above
   bool late_loop_observations = true;  // those that never do: added at the end, and the graph run ungated
                                        // too; the lowest robust cost wins (false: left out)
@@ -296,6 +318,9 @@ struct PoseGraphOptions {
     v("odometry_floor_var", odometry_floor_var, "m^2 or rad^2");
     v("odometry_edge_sigma", odometry_edge_sigma_m, "m");
     v("odometry_edge_sigma_per_m", odometry_edge_sigma_per_m, "m/m");
+    v("estimate_odometry_edge_sigma", estimate_odometry_edge_sigma, "bool");
+    v("odometry_edge_min_factor", odometry_edge_min_factor, "factor");
+    v("odometry_edge_huber_sigma", odometry_edge_huber_sigma, "sigmas");
     v("gate_loop_observations", gate_loop_observations, "bool");
     v("late_loop_observations", late_loop_observations, "bool");
     v("compare_ungated", compare_ungated, "bool");
@@ -312,6 +337,7 @@ struct PoseGraphResult {
   int bridged_steps = 0;          // of them, matched across an outlier scan (scan_odometry.h) ...
   int sparse_steps = 0;           // ... and matched on fewer points (scan_odometry.h)
   int odometry_translation_edges = 0;  // odometry translations beside scan-matched steps
+  double odometry_edge_factor = 1;     // their sigma's factor (estimate_odometry_edge_sigma)
   int observation_edges = 0, loop_edges = 0;  // loop_edges: kept at the end
   std::vector<std::pair<int, int>> loop_pairs;  // nodes (older, newer) of those loop_edges
   int loop_edges_removed = 0;     // dropped as outliers
@@ -354,6 +380,7 @@ struct PoseGraphInput {
     // robust_observations): Cauchy loss, outlier removal.
     bool robust = false;
     bool observation = false;               // an EKF observation (counted apart)
+    bool odometry = false;                  // a scaled odometry-translation edge: Huber loss (see above)
   };
   std::vector<Edge> edges;
 };
