@@ -211,6 +211,11 @@ Result<SlamRun> RunSlam(const SlamArgs& a) {
     spdlog::info("pose graph done in {:.1f} s: {} loop edges kept, {} rounds",
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), g.loop_edges,
                  g.rounds);
+    if (g.odometry_edge_factor < 1) {
+      spdlog::info("the odometry held the steps at {:.3f} of its edges' nominal sigma (its measured spread about "
+                   "the scan-matched steps)",
+                   g.odometry_edge_factor);
+    }
     run.poses = g.poses;
     run.loops = g.loop_pairs;
     run.info["graph"] = {
