@@ -24,9 +24,9 @@ void Feed(TurnScaleEstimator& e, double k, int steps, double sigma, double wrong
 }
 
 // A chunk of 0.5 rad or more, its measured turn off by about
-// sigma sqrt(7 steps) = 0.008 rad: its ratio by 1.6 %; the median of 64
-// chunks by about 1.25 * 1.6 % / 8 = 0.25 %, a few times that with one in
-// ten chunks hit by a wrong match.
+// sigma sqrt(7 steps) = 0.008 rad: its ratio by 1.6 %; the 64 chunks pooled
+// by about 1.6 % / 8 = 0.2 %, a few times that where a wrong match within
+// 0.1 of the median stays in (one chunk in ten is hit by one).
 TEST(TurnScale, TheMedianOfChunksFindsTheScaleDespiteWrongMatches) {
   for (const double k : {0.8, 1.0, 1.25}) {
     TurnScaleEstimator e;
