@@ -33,14 +33,14 @@ void TurnScaleEstimator::Add(double odometry_turn_rad, double measured_turn_rad)
     if (chunk_steps_ >= options_.max_chunk_steps) Break();
     return;
   }
-  ratios_.push_back({chunk_odometry_, chunk_measured_});
+  chunks_.push_back({chunk_odometry_, chunk_measured_});
   Break();
-  if (static_cast<int>(ratios_.size()) > options_.window) ratios_.pop_front();
+  if (static_cast<int>(chunks_.size()) > options_.window) chunks_.pop_front();
   calibrated_ = false;
   scale_ = 1;
-  if (static_cast<int>(ratios_.size()) < options_.min_samples) return;
+  if (static_cast<int>(chunks_.size()) < options_.min_samples) return;
   // The weighted median: the first ratio, in order, at which half the weight is reached.
-  std::vector<Chunk> sorted(ratios_.begin(), ratios_.end());
+  std::vector<Chunk> sorted(chunks_.begin(), chunks_.end());
   std::sort(sorted.begin(), sorted.end(),
             [](const Chunk& a, const Chunk& b) { return a.measured / a.odometry < b.measured / b.odometry; });
   double total = 0;

@@ -71,14 +71,14 @@ class TurnScaleEstimator {
   // k (1 while there is no credible estimate).
   double scale() const { return scale_; }
   bool calibrated() const { return calibrated_; }
-  int samples() const { return static_cast<int>(ratios_.size()); }  // chunks in the window
+  int samples() const { return static_cast<int>(chunks_.size()); }  // chunks in the window
 
  private:
   TurnScaleOptions options_;
   struct Chunk {
     double odometry, measured;  // rad, the turns summed over it
   };
-  std::deque<Chunk> ratios_;  // the newest chunks, oldest first
+  std::deque<Chunk> chunks_;  // the newest chunks, oldest first
   double chunk_odometry_ = 0, chunk_measured_ = 0;  // rad, the open chunk's sums
   int chunk_steps_ = 0;
   double scale_ = 1;
