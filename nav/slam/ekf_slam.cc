@@ -414,19 +414,20 @@ ScanMotion EkfSlam::OdometryRates(Time from, Time to, Time at) const {
   return motion;
 }
 
+double EkfSlam::TurnScale() const {
+  return options_.calibrate_turn_scale && turn_scale_.calibrated() ? turn_scale_.scale() : 1.0;
+}
+
 Pose2 EkfSlam::CalibratedTurn(const Pose2& X_B1B2) const {
-  if (!options_.calibrate_turn_scale || !turn_scale_.calibrated()) return X_B1B2;
-  return {X_B1B2.x, X_B1B2.y, turn_scale_.scale() * X_B1B2.theta};
+  return {X_B1B2.x, X_B1B2.y, TurnScale() * X_B1B2.theta};
 }
 
 ScanMotion EkfSlam::MotionOf(const LaserScan& scan, const Pose2& X_OB) const {
   // The rates about the sweep's middle, at the stamp.
   const double sweep = scan.ranges.empty() ? 0 : scan.BeamTime(scan.ranges.size() - 1);
   ScanMotion motion = OdometryRates(scan.stamp, scan.stamp + Duration::FromSeconds(sweep), scan.stamp);
-  if (options_.calibrate_turn_scale && turn_scale_.calibrated()) {
-    motion.turn_radps *= turn_scale_.scale();
-    motion.turn_accel_radps2 *= turn_scale_.scale();
-  }
+  motion.turn_radps *= TurnScale();
+  motion.turn_accel_radps2 *= TurnScale();
   // (X_OB_ and the pose at a stamp on the newest message are the same sums:
   // their difference is rounding, which PrepareScan takes as no motion.)
   motion.X_BB0 = CalibratedTurn(X_OB_.Between(X_OB));

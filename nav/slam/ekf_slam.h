@@ -526,8 +526,9 @@ class EkfSlam : public SensorSink {
   ScanStepMatcher steps_;
   std::optional<PolarScan> last_scan_;   // scan_prediction: the previous processed scan
   TurnScaleEstimator turn_scale_;        // scan_prediction: the odometry's turn scale from the steps
-  // X_B1B2 of the odometry with its turn scaled by the estimate (when
-  // calibrate_turn_scale; the translation as it is).
+  // The estimate when calibrate_turn_scale and there is one, else 1; and
+  // X_B1B2 of the odometry with its turn scaled by it (the translation as it is).
+  double TurnScale() const;
   Pose2 CalibratedTurn(const Pose2& X_B1B2) const;
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;  // capacity-sized; the top-left n_ x n_ block is live (P0 outside A when compressed)
